@@ -41,9 +41,18 @@ add_library(slosh_harness STATIC ${SLOSH_HARNESS_SOURCES})
 target_include_directories(slosh_harness PUBLIC ${CMAKE_SOURCE_DIR}/harness)
 target_link_libraries(slosh_harness PUBLIC slosh_solver nlohmann_json::nlohmann_json MPI::MPI_CXX)
 
-# studies/: the slosh-study command.
+# studies/: the slosh-study command. It finds reports/make_report.py through
+# $SLOSH_REPORT_SCRIPT, beside its own tree, or at the paths recorded here (the source tree it
+# was configured from, and the install location of the rules below).
+include(GNUInstallDirs)
 add_executable(slosh-study ${CMAKE_SOURCE_DIR}/studies/slosh_study.cpp)
 target_link_libraries(slosh-study PRIVATE slosh_harness CLI11::CLI11)
+target_compile_definitions(slosh-study PRIVATE
+  SLOSH_SOURCE_REPORT_SCRIPT="${CMAKE_SOURCE_DIR}/reports/make_report.py"
+  SLOSH_INSTALLED_REPORT_SCRIPT="${CMAKE_INSTALL_FULL_DATADIR}/slosh/reports/make_report.py")
+install(TARGETS slosh-study RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES ${CMAKE_SOURCE_DIR}/reports/make_report.py
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/slosh/reports)
 
 # bench/: Google Benchmark timings of the solver (issue 7). Built with everything (so CI
 # builds it), never run by ctest. Without libbenchmark-dev configure with -DSLOSH_BENCH=OFF.

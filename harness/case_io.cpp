@@ -36,6 +36,11 @@ constexpr EnumName<WallCondition> kWallNames[] = {
     {WallCondition::NoSlip, "no-slip"},
 };
 
+constexpr EnumName<Integrator> kIntegratorNames[] = {
+    {Integrator::RK4, "rk4"},
+    {Integrator::ARK3, "ark3"},
+    {Integrator::ARK4, "ark4"},
+};
 constexpr EnumName<MotionLawKind> kLawNames[] = {
     {MotionLawKind::DampedCosine, "damped-cosine"},
     {MotionLawKind::File, "file"},
@@ -45,6 +50,7 @@ constexpr EnumName<MotionLawKind> kLawNames[] = {
 
 const auto& enum_table(WallCondition) { return kWallNames; }
 const auto& enum_table(MotionLawKind) { return kLawNames; }
+const auto& enum_table(Integrator) { return kIntegratorNames; }
 
 template <class E>
 const char* enum_to_string(E value) {
@@ -108,6 +114,11 @@ void visit_fields(CaseT& c, Visitor&& v) {
   v("numerics", "wall_reflection", n.wall_reflection);
   v("numerics", "wall_hydrostatic", n.wall_hydrostatic);
   v("numerics", "lambda_renorm", n.lambda_renorm);
+  v("numerics", "integrator", n.integrator);
+  v("numerics", "implicit_tolerance", n.implicit_tolerance);
+  v("numerics", "implicit_max_iterations", n.implicit_max_iterations);
+  v("numerics", "implicit_restart", n.implicit_restart);
+  v("numerics", "error_per_period", n.error_per_period);
   v("numerics", "cfl", n.cfl);
   v("numerics", "visc_factor", n.visc_factor);
   v("numerics", "delta_factor", n.delta_factor);
@@ -564,6 +575,14 @@ void validate_case(const Case& c) {
   require(n.fs_lambda_layer <= 1, "numerics.fs_lambda_layer", "<= 1", n.fs_lambda_layer);
   require(n.cfl > 0 && n.cfl <= 3, "numerics.cfl", "> 0 and <= 3", n.cfl);
   require(n.visc_factor > 0, "numerics.visc_factor", "> 0", n.visc_factor);
+  require(n.implicit_tolerance > 0 && n.implicit_tolerance < 1, "numerics.implicit_tolerance",
+          "> 0 and < 1", n.implicit_tolerance);
+  require(n.implicit_max_iterations >= 1, "numerics.implicit_max_iterations", ">= 1",
+          n.implicit_max_iterations);
+  require(n.implicit_restart >= 1 && n.implicit_restart <= 200, "numerics.implicit_restart",
+          ">= 1 and <= 200", n.implicit_restart);
+  require(n.error_per_period >= 0 && n.error_per_period < 1, "numerics.error_per_period",
+          ">= 0 and < 1", n.error_per_period);
   require(n.delta_factor > 0, "numerics.delta_factor", "> 0", n.delta_factor);
   require(n.lambda_renorm >= 0 && n.lambda_renorm < 1, "numerics.lambda_renorm", ">= 0 and < 1",
           n.lambda_renorm);

@@ -233,6 +233,18 @@ json run_json(const Case& c, std::uint64_t seed, const Simulation& sim, const Ru
   j["threads"] = omp_get_max_threads();
   j["particle_steps_per_second"] = ratio_or_null(particles * r.steps, wall);
   j["acoustic_throughput"] = ratio_or_null(particles * r.t_reached * ph.c0 / ph.h, wall);
+  // the time-step penalty of the limits other than the acoustic one (Simulation::acoustic_steps)
+  j["time_step"] = {{"integrator", j["case"]["numerics"]["integrator"]},
+                    {"acoustic_steps", sim.acoustic_steps()},
+                    {"kappa", ratio_or_null(static_cast<double>(sim.steps()),
+                                            sim.acoustic_steps())},
+                    {"implicit_solves", sim.implicit_solves()},
+                    {"implicit_products", sim.implicit_products()},
+                    {"implicit_products_per_solve",
+                     ratio_or_null(static_cast<double>(sim.implicit_products()),
+                                   static_cast<double>(sim.implicit_solves()))},
+                    {"implicit_max_products", sim.implicit_max_products()},
+                    {"rejected_steps", sim.rejected_steps()}};
   // the process peak: in a serial ensemble or study it includes the members run before this one
   const double rss = peak_rss_bytes();
   j["peak_rss_bytes"] = static_cast<std::int64_t>(rss);

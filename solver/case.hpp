@@ -9,6 +9,11 @@ namespace slosh {
 
 enum class WallCondition { FreeSlip, NoSlip };
 
+/// Time integration (MODEL.md section 7; README "Time step"): classical RK4 with every term
+/// explicit, or an additive Runge-Kutta scheme of Kennedy & Carpenter (2003) with the density
+/// diffusion implicit (solver/tableau.hpp): ARK3(2)4L[2]SA or ARK4(3)6L[2]SA.
+enum class Integrator { RK4, ARK3, ARK4 };
+
 struct TankParams {
   double L = 0.10;                 // width (x)
   double D = 0.06;                 // height (y)
@@ -53,9 +58,16 @@ struct NumericsParams {
   bool wall_hydrostatic = true;  // ghost pressure p_s + rho_s f.(x_g - x_s) (Adami et al. 2012)
   bool tensile_control = true;   // TIC of Sun et al. (2018): p_j - p_i for interior p_i < 0
   double lambda_renorm = 0.2;    // no renormalisation (L = I) where min eig(B) < this
+  Integrator integrator = Integrator::RK4;
+  double implicit_tolerance = 1e-8;  // IMEX: ||residual|| <= this x ||rhs|| in each implicit stage
+  int implicit_max_iterations = 300; // IMEX: GMRES products per stage before it is a failure
+  int implicit_restart = 20;         // IMEX: GMRES restart length (Krylov vectors kept)
+  // IMEX step-size control: the embedded estimate of a step's energy-balance error must stay
+  // below error_per_period x dE x dt / T (a rejected step is redone shorter); 0 = off
+  double error_per_period = 1e-4;
   double cfl = 1.5;              // acoustic limit dt <= cfl h / (c0 + max|u|)
   double visc_factor = 0.125;    // viscous limit dt <= visc_factor h^2 / (nu + max nu_T)
-  double delta_factor = 0.5;     // density-diffusion limit dt <= delta_factor / max_i sum_j delta_ij |F_ij| V_j
+  double delta_factor = 0.5;     // RK4 only: density-diffusion limit dt <= delta_factor / max_i sum_j delta_ij |F_ij| V_j
                                  // (0.7: the largest value the energy check accepts; README "Time step")
   double force_factor = 0.25;    // body-force limit dt <= force_factor sqrt(h / max|f|)
   double dt_fixed = 0;           // > 0: fixed time step (s), for convergence tests of the integrator

@@ -53,6 +53,7 @@ void Derivatives::resize(std::size_t n) {
   u.resize(n);
   v.resize(n);
   rho.resize(n);
+  rho_delta.resize(n);
 }
 
 Rhs::Rhs(const Physics& phys) : phys_(phys), kernel_(phys.h), W0_(kernel_.W(phys.dr)) {
@@ -67,17 +68,12 @@ void Rhs::load_points(const double* x, const double* y, const double* u, const d
   for (auto* a : {&px_, &py_, &pu_, &pv_, &puv_, &pvv_, &prho_, &pp_, &pV_, &pgx_, &pgy_,
                   &pnD_, &plam_, &pdux_, &pduy_, &pdp1_, &pgx1_, &pgy1_})
     a->resize(n);
-  const double c02 = phys_.c0 * phys_.c0, rho0 = phys_.rho0;
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < nf; ++i) {
     px_[i] = x[i];
     py_[i] = y[i];
     pu_[i] = puv_[i] = u[i];
     pv_[i] = pvv_[i] = v[i];
-    prho_[i] = rho[i];
-    pp_[i] = c02 * (rho[i] - rho0);  // equation of state (paper eq. 1)
-    pV_[i] = m[i] / rho[i];
-    pdp1_[i] = 0.0;
   }
   const auto& g = ghosts_;
 #pragma omp parallel for schedule(static)
@@ -95,6 +91,27 @@ void Rhs::load_points(const double* x, const double* y, const double* u, const d
       puv_[i] = g.visc_sign[k] * u[s];
       pvv_[i] = g.visc_sign[k] * v[s];
     }
+  }
+  set_densities(rho, m, nf);
+  grid_.build(px_.data(), py_.data(), n);
+  nbr_.build(grid_, px_.data(), py_.data(), nf, kernel_.support());
+}
+
+// Density, pressure and volume of every point (fluid, then ghosts from their sources), and
+// the hydrostatic correction of the ghosts, which is proportional to the source density.
+void Rhs::set_densities(const double* rho, const double* m, std::size_t nf) {
+  const double c02 = phys_.c0 * phys_.c0, rho0 = phys_.rho0;
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < nf; ++i) {
+    prho_[i] = rho[i];
+    pp_[i] = c02 * (rho[i] - rho0);  // equation of state (paper eq. 1)
+    pV_[i] = m[i] / rho[i];
+    pdp1_[i] = 0.0;
+  }
+  const auto& g = ghosts_;
+#pragma omp parallel for schedule(static)
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    const std::size_t i = nf + k, s = g.src[k];
     prho_[i] = prho_[s];
     pp_[i] = pp_[s];
     pV_[i] = pV_[s];
@@ -103,10 +120,8 @@ void Rhs::load_points(const double* x, const double* y, const double* u, const d
     // dp_g = -rho_s (y_g - y_s): 2 rho_s d_s at the floor, -2 rho_s d_s at the roof, 0 across a
     // side wall, both in a corner. rho_g = rho_s + phi dp_g / c0^2 (equation of state); the
     // ghost keeps its source's volume, so that the mirror part still cancels pairwise.
-    pdp1_[i] = phys_.wall_hydrostatic ? -rho[s] * (py_[i] - y[s]) : 0.0;
+    pdp1_[i] = phys_.wall_hydrostatic ? -rho[s] * (py_[i] - py_[s]) : 0.0;
   }
-  grid_.build(px_.data(), py_.data(), n);
-  nbr_.build(grid_, px_.data(), py_.data(), nf, kernel_.support());
 }
 
 void Rhs::copy_to_ghosts(std::size_t nf, bool shifting_only) {
@@ -476,7 +491,8 @@ StageTotals Rhs::pass_main(const double* m, std::size_t nf, Derivatives& d) {
       const double mi = m[i];
       const double Vi = mi * inv_rho;
       const double ki = mi * pi * inv_rho * inv_rho;  // m p / rho^2 = d(m e)/d rho
-      d.rho[i] = drho_c + drho_s + drho_d;
+      d.rho[i] = delta_in_rho_ ? drho_c + drho_s + drho_d : drho_c + drho_s;
+      d.rho_delta[i] = drho_d;
       d.u[i] = (ap.x + atic.x + as.x + av.x + at.x) * inv_rho;
       d.v[i] = (ap.y + atic.y + as.y + av.y + at.y) * inv_rho;
       d.x[i] = ui + duxi;
@@ -539,11 +555,113 @@ StageTotals Rhs::evaluate(const double* x, const double* y, const double* u, con
                           bool classify) {
   classify_ = classify;
   load_points(x, y, u, v, rho, m, nf);
+  return evaluate_passes(m, nf, d);
+}
+
+StageTotals Rhs::evaluate_passes(const double* m, std::size_t nf, Derivatives& d) {
   pass_renormalisation(nf);
   pass_shifting(nf);
   StageTotals t = pass_main(m, nf, d);
   if (diag_momentum_) pass_momentum_diagnostics(nf, t);
   return t;
+}
+
+StageTotals Rhs::evaluate_density(const double* rho, const double* m, std::size_t nf,
+                                  Derivatives& d) {
+  classify_ = false;
+  set_densities(rho, m, nf);
+  return evaluate_passes(m, nf, d);
+}
+
+void Rhs::prepare_delta(const double* x, const double* y, const double* u, const double* v,
+                        const double* rho, const double* m, std::size_t nf) {
+  classify_ = false;
+  load_points(x, y, u, v, rho, m, nf);
+  pass_renormalisation(nf);
+  const std::size_t n = px_.size();
+  rate_.resize(nf);
+  op_r_.resize(n);
+  op_gx_.resize(n);
+  op_gy_.resize(n);
+  op_start_.resize(nf + 1);
+  op_start_[0] = 0;
+  for (std::size_t i = 0; i < nf; ++i) op_start_[i + 1] = op_start_[i] + nbr_.count(i);
+  op_w_.resize(op_start_[nf]);
+  op_c_.resize(op_start_[nf]);
+  const double Cd2 = std::pow(phys_.C_delta * phys_.l, 2);
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < nf; ++i) {
+    const double xi = px_[i], yi = py_[i], nDi = pnD_[i];
+    double rate = 0;
+    const std::uint32_t* nb = nbr_.of(i);
+    float* w = op_w_.data() + op_start_[i];
+    float* c = op_c_.data() + op_start_[i];
+    for (std::uint32_t k = 0; k < nbr_.count(i); ++k) {
+      const std::uint32_t j = nb[k];
+      const double rx = xi - px_[j], ry = yi - py_[j];
+      double W, F;  // as pass_renormalisation evaluates the kernel
+      kernel_.W_and_F(std::sqrt(rx * rx + ry * ry), W, F);
+      w[k] = static_cast<float>(F * pV_[j]);
+      terms::Pair q;
+      double ck = 0.0;  // delta_ij (-F_ij) V_j, as pass_main (zero for coincident points)
+      if (pair_geometry(xi, yi, j, q)) ck = -Cd2 * terms::harmonic_mean(nDi, pnD_[j]) * q.F * q.Vj;
+      c[k] = static_cast<float>(ck);
+      rate += ck;
+    }
+    rate_[i] = rate;
+  }
+}
+
+// pass_renormalisation's <grad rho> and pass_main's density diffusion (terms::density_diffusion)
+// on the argument r, with the pair coefficients F_ij V_j and delta_ij (-F_ij) V_j of
+// prepare_delta kept in single precision (the operator is applied some ten times per stage;
+// recomputing the kernel and the harmonic mean of every pair made it 2-3 times dearer).
+void Rhs::apply_delta(const double* r, double* out) {
+  const std::size_t nf = rate_.size();
+  const auto& g = ghosts_;
+  std::copy(r, r + nf, op_r_.begin());
+#pragma omp parallel for schedule(static)
+  for (std::size_t k = 0; k < g.size(); ++k) op_r_[nf + k] = r[g.src[k]];
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < nf; ++i) {
+    const double xi = px_[i], yi = py_[i], ri = op_r_[i];
+    double Gx = 0, Gy = 0;
+    const std::uint32_t* nb = nbr_.of(i);
+    const float* w = op_w_.data() + op_start_[i];
+    const std::uint32_t cnt = nbr_.count(i);
+    for (std::uint32_t k = 0; k < cnt; ++k) {
+      const std::uint32_t j = nb[k];
+      const double s = (op_r_[j] - ri) * static_cast<double>(w[k]);
+      Gx += s * (xi - px_[j]);
+      Gy += s * (yi - py_[j]);
+    }
+    const double Lxx = L_[3 * i], Lxy = L_[3 * i + 1], Lyy = L_[3 * i + 2];
+    op_gx_[i] = Lxx * Gx + Lxy * Gy;
+    op_gy_[i] = Lxy * Gx + Lyy * Gy;
+  }
+#pragma omp parallel for schedule(static)
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    const std::size_t i = nf + k, s = g.src[k];
+    op_gx_[i] = g.sx[k] * op_gx_[s];
+    op_gy_[i] = g.sy[k] * op_gy_[s];
+  }
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < nf; ++i) {
+    const double xi = px_[i], yi = py_[i], ri = op_r_[i];
+    const double gxi = op_gx_[i], gyi = op_gy_[i];
+    double acc = 0;
+    const std::uint32_t* nb = nbr_.of(i);
+    const float* c = op_c_.data() + op_start_[i];
+    const std::uint32_t cnt = nbr_.count(i);
+    for (std::uint32_t k = 0; k < cnt; ++k) {
+      const std::uint32_t j = nb[k];
+      // psi_ji . grad_i W_ij V_j delta_ij = delta_ij (-F) V_j [(r_j - r_i) + 1/2 (g_i + g_j) . r_ij]
+      const double bracket =
+          (op_r_[j] - ri) + 0.5 * ((gxi + op_gx_[j]) * (xi - px_[j]) + (gyi + op_gy_[j]) * (yi - py_[j]));
+      acc += static_cast<double>(c[k]) * bracket;
+    }
+    out[i] = acc;
+  }
 }
 
 // The net forces of TIC and of the fluid pairs' u div du (see StageTotals::Fy_tic), with the

@@ -88,9 +88,12 @@ struct StageTotals {
   double max_delta_rate = 0;
 };
 
-/// Time derivatives of the fluid state.
+/// Time derivatives of the fluid state. rho_delta is the part of rho that the density
+/// diffusion contributes without the hydrostatic wall correction (D_0 of Rhs::apply_delta,
+/// evaluated at the state itself); rho includes it unless Rhs::set_delta_in_rho(false). The
+/// IMEX integrator treats it implicitly.
 struct Derivatives {
-  std::vector<double> x, y, u, v, rho;
+  std::vector<double> x, y, u, v, rho, rho_delta;
   void resize(std::size_t n);
 };
 
@@ -111,6 +114,27 @@ class Rhs {
                        const double* rho, const double* m, std::size_t nf, Derivatives& d,
                        bool classify = true);
 
+  /// The implicit stages of the IMEX integrator (simulation.cpp). prepare_delta() builds the
+  /// ghosts, neighbour lists and renormalisation of the state (x, y, u, v, rho) without
+  /// reclassifying, and freezes the density-diffusion operator there: positions, volumes
+  /// V_j = m_j / rho_j, L_i, ||D_i|| and so delta_ij. apply_delta() is then the linear map
+  ///   D_0(r)_i = sum_j delta_ij [(r_j - r_i) - 1/2 (<grad r>_i + <grad r>_j) . r_ji] (-F_ij) V_j,
+  ///   <grad r>_i = L_i sum_j (r_j - r_i) grad_i W_ij V_j,
+  /// the paper's eq. 3 with the hydrostatic wall correction left out (ghost values are the
+  /// mirrored source values; the correction is proportional to phi and stays explicit).
+  /// Applied to the rho it was prepared at, it is Derivatives::rho_delta of evaluate() at
+  /// that state up to the single precision of its pair coefficients. evaluate_density() then evaluates every term at the same
+  /// positions and velocities with the density rho (the implicit stage's), reusing the
+  /// ghosts and neighbour lists.
+  void prepare_delta(const double* x, const double* y, const double* u, const double* v,
+                     const double* rho, const double* m, std::size_t nf);
+  void apply_delta(const double* r, double* out);
+  /// sum_j delta_ij (-F_ij) V_j (1/s) of the prepared operator: minus the diagonal of its
+  /// plain-difference part (the Jacobi preconditioner).
+  const std::vector<double>& delta_rate() const { return rate_; }
+  StageTotals evaluate_density(const double* rho, const double* m, std::size_t nf,
+                               Derivatives& d);
+
   /// Adds -(g + a_tank) to dv/dt, sets totals.P_ext = -a_tank sum m v, and folds in the
   /// hydrostatic wall correction with phi = g + a_tank (derivatives, P_hyd, P_delta, P_shift,
   /// Fy_wall; see StageTotals). Call it once per evaluate().
@@ -119,6 +143,10 @@ class Rhs {
   /// Also compute StageTotals::Fy_tic and Fy_udiv, in a pass of their own (off by default;
   /// it leaves every other result unchanged, bit for bit).
   void set_momentum_diagnostics(bool on) { diag_momentum_ = on; }
+  /// Whether Derivatives::rho includes the density diffusion's rho_delta (on by default; the
+  /// IMEX integrator turns it off and treats rho_delta implicitly). Nothing else changes.
+  void set_delta_in_rho(bool on) { delta_in_rho_ = on; }
+
 
   const Physics& physics() const { return phys_; }
   const WendlandC2& kernel() const { return kernel_; }
@@ -163,6 +191,8 @@ class Rhs {
   StageTotals pass_main(const double* m, std::size_t nf, Derivatives& d);
   void copy_to_ghosts(std::size_t nf, bool shifting_only);
   void pass_momentum_diagnostics(std::size_t nf, StageTotals& t) const;
+  void set_densities(const double* rho, const double* m, std::size_t nf);
+  StageTotals evaluate_passes(const double* m, std::size_t nf, Derivatives& d);
   // the geometry of pair (i, j) (r_ij, grad_i W_ij, V_j); false for coincident points, whose
   // grad W is zero. The one definition of a pair for pass_main and the diagnostics.
   bool pair_geometry(double xi, double yi, std::uint32_t j, terms::Pair& q) const;
@@ -191,10 +221,19 @@ class Rhs {
   std::vector<std::uint8_t> class_, bulk_;
   bool classify_ = true;
   bool diag_momentum_ = false;
+  bool delta_in_rho_ = true;
+
   // the stage totals of each block of particles (pass_main), summed in block order
   std::vector<double> block_sums_;
   // per unit phi: accelerations and drho/dt of the hydrostatic wall correction
   std::vector<double> a1x_, a1y_, drho1_;
+  // the frozen density-diffusion operator (prepare_delta): its diagonal rate, and scratch
+  // for its argument at every point and its renormalised gradient
+  std::vector<double> rate_, op_r_, op_gx_, op_gy_;
+  // its pair coefficients, pair k of particle i at op_start_[i] + k: F_ij V_j (the gradient)
+  // and delta_ij (-F_ij) V_j (the diffusion), in single precision
+  std::vector<std::size_t> op_start_;
+  std::vector<float> op_w_, op_c_;
 };
 
 }  // namespace slosh

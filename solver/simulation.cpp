@@ -14,6 +14,7 @@
 #include "initial.hpp"
 #include "neighbours.hpp"
 #include "summation.hpp"
+#include "tableau.hpp"
 
 namespace slosh {
 
@@ -56,6 +57,9 @@ Simulation::Simulation(const Case& c, std::uint64_t seed)
     law_ = make_motion_law(c.motion);
   }
   rhs_ = std::make_unique<Rhs>(phys_);
+  if (c.numerics.integrator == Integrator::ARK3) ark_ = &ark3_tableau();
+  if (c.numerics.integrator == Integrator::ARK4) ark_ = &ark4_tableau();
+  rhs_->set_delta_in_rho(ark_ == nullptr);
   p_ = initial_particles(c, phys_.dr, seed);
   T_ = 1.0 / c.motion.f;
   M_ = compensated_sum(p_.m);
@@ -109,9 +113,17 @@ double Simulation::residual() const {
 Simulation::StageResult Simulation::stage(const double* x, const double* y, const double* u,
                                           const double* v, const double* rho, double t,
                                           double ty, double tv, Derivatives& d, bool classify) {
-  StageResult s;
+  StageTotals tot;
   const std::size_t nf = p_.size();
-  if (nf > 0) s.tot = rhs_->evaluate(x, y, u, v, rho, p_.m.data(), nf, d, classify);
+  if (nf > 0) tot = rhs_->evaluate(x, y, u, v, rho, p_.m.data(), nf, d, classify);
+  return finish_stage(tot, t, ty, tv, d);
+}
+
+Simulation::StageResult Simulation::finish_stage(const StageTotals& tot, double t, double ty,
+                                                 double tv, Derivatives& d) {
+  StageResult s;
+  s.tot = tot;
+  const std::size_t nf = p_.size();
   if (coupled_) {
     // F_slosh: 3D force of the liquid on the tank about the static equilibrium (eq. 10). With
     // the hydrostatic wall correction the wall force is F_y = Fy_wall + phi Fy_wall_phi,
@@ -156,11 +168,13 @@ double Simulation::adaptive_dt(const StageResult& s) const {
   double dt = nm.cfl * h / (phys_.c0 + s.tot.max_speed);  // acoustic limit
   const double nu = phys_.mu / phys_.rho0 + s.tot.max_nu_T;
   if (nu > 0.0) dt = std::min(dt, nm.visc_factor * h * h / nu);  // viscous limit
-  // density-diffusion limit: the delta term is an explicit diffusion of rho; its operator has
-  // the diagonal -sum_j delta_ij (-F_ij) V_j, and an explicit step is stable while dt times
-  // the largest diagonal stays inside the RK4 stability interval (2.78 on the real axis;
-  // Gershgorin). delta_factor is the allowed dt * max_delta_rate.
-  if (s.tot.max_delta_rate > 0.0) dt = std::min(dt, nm.delta_factor / s.tot.max_delta_rate);
+  // density-diffusion limit of RK4: the delta term is an explicit diffusion of rho; its
+  // operator has the diagonal -sum_j delta_ij (-F_ij) V_j, and an explicit step is stable
+  // while dt times the largest diagonal stays inside the RK4 stability interval (2.78 on the
+  // real axis; Gershgorin). delta_factor is the allowed dt * max_delta_rate. The IMEX schemes
+  // integrate the term with an L-stable implicit tableau and have no such limit.
+  if (!ark_ && s.tot.max_delta_rate > 0.0)
+    dt = std::min(dt, nm.delta_factor / s.tot.max_delta_rate);
   const double f = std::fabs(phys_.g + s.a_tank);
   if (f > 0.0) dt = std::min(dt, nm.force_factor * std::sqrt(h / f));  // body-force limit
   return dt;
@@ -248,19 +262,12 @@ inline double wrap(double x, double L) { return x - L * std::floor(x / L); }
 }  // namespace
 
 double Simulation::step(double t_limit) {
-  const std::size_t nf = p_.size();
-  if (steps_ % case_.numerics.reorder_every == 0) reorder();
-  const bool periodic = phys_.domain.periodic;
-  const double L = phys_.domain.L, D = phys_.domain.D;
-  ys_.resize(nf);
-  k_.resize(nf);
-  acc_.resize(nf);
-  constexpr int NI = EnergyIntegrals::kCount;
+  return ark_ ? step_ark(t_limit) : step_rk4(t_limit);
+}
 
-  // stage 1 at the start state; the time step follows from its maxima
-  StageResult s = stage(p_.x.data(), p_.y.data(), p_.u.data(), p_.v.data(), p_.rho.data(), t_,
-                        tank_y_, tank_v_, k_, true);
-  double dt = case_.numerics.dt_fixed > 0.0 ? case_.numerics.dt_fixed : adaptive_dt(s);
+double Simulation::choose_dt(const StageResult& s, double t_limit, double dt_cap) {
+  double dt = case_.numerics.dt_fixed > 0.0 ? case_.numerics.dt_fixed
+                                            : std::min(adaptive_dt(s), dt_cap);
   if (dt0_ == 0.0) dt0_ = dt;
   if (dt < case_.numerics.dt_collapse * dt0_) {
     std::ostringstream os;
@@ -275,6 +282,24 @@ double Simulation::step(double t_limit) {
     else if (dt * 2.0 > remaining)
       dt = 0.5 * remaining;  // two equal steps instead of a sliver
   }
+  return dt;
+}
+
+double Simulation::step_rk4(double t_limit) {
+  const std::size_t nf = p_.size();
+  if (steps_ % case_.numerics.reorder_every == 0) reorder();
+  const bool periodic = phys_.domain.periodic;
+  const double L = phys_.domain.L, D = phys_.domain.D;
+  ys_.resize(nf);
+  k_.resize(nf);
+  acc_.resize(nf);
+  constexpr int NI = EnergyIntegrals::kCount;
+
+  // stage 1 at the start state; the time step follows from its maxima
+  StageResult s = stage(p_.x.data(), p_.y.data(), p_.u.data(), p_.v.data(), p_.rho.data(), t_,
+                        tank_y_, tank_v_, k_, true);
+  const double dt = choose_dt(s, t_limit);
+  acoustic_steps_ += dt * (phys_.c0 + s.tot.max_speed) / (case_.numerics.cfl * phys_.h);
 
   double accI[NI], accTy = 0, accTv = 0, accFy = 0, accFtic = 0, accFud = 0;
   auto accumulate = [&](const StageResult& sr, double w, double tv) {
@@ -366,6 +391,244 @@ double Simulation::step(double t_limit) {
   last_Fy_ = accFy / 6.0;
   last_Fy_tic_ = accFtic / 6.0;
   last_Fy_udiv_ = accFud / 6.0;
+  Fy_impulse_ += last_Fy_ * dt;
+  Fy_window_ += dt;
+  t_ += dt;
+  ++steps_;
+  return dt;
+}
+
+// One step of an additive Runge-Kutta scheme (solver/tableau.hpp): every term explicit with
+// the tableau ae except the density diffusion D_0 (Rhs::apply_delta), which is integrated
+// with the L-stable ESDIRK tableau ai. Stage s (s >= 1) predicts positions, velocities and the
+// tank from the explicit part, and the density rho* from both parts of the earlier stages;
+// with the positions, volumes, L and ||D|| of that predicted state frozen, D_0 is linear in
+// rho, and the stage density solves (I - gamma dt D_0) rho_s = rho* (one GMRES solve). The
+// implicit rate of the stage is fi_s = (rho_s - rho*) / (gamma dt): the rate that the
+// integrator uses, and the one whose power P_delta = sum m p / rho^2 fi_s is booked, so the
+// energy budget integrates what the state integrates. The powers are integrated with the
+// weights b of the same stages (b is shared by both tableaux).
+Simulation::StageResult Simulation::implicit_stage(int s, double dt, double t, double ty,
+                                                   double tv, Derivatives& d,
+                                                   std::vector<double>& fi) {
+  const std::size_t nf = p_.size();
+  const double* m = p_.m.data();
+  StageTotals tot;
+  if (nf == 0) return finish_stage(tot, t, ty, tv, d);
+  if (!phys_.diffusion) {
+    std::fill(fi.begin(), fi.end(), 0.0);
+    tot = rhs_->evaluate(ys_.x.data(), ys_.y.data(), ys_.u.data(), ys_.v.data(),
+                         ys_.rho.data(), m, nf, d, false);
+    return finish_stage(tot, t, ty, tv, d);
+  }
+  const auto& nm = case_.numerics;
+  const double z = ark_->ai[s][s] * dt;
+  rhs_->prepare_delta(ys_.x.data(), ys_.y.data(), ys_.u.data(), ys_.v.data(), ys_.rho.data(),
+                      m, nf);
+  for (auto* a : {&imp_b_, &imp_x_, &imp_inv_, &imp_k_}) a->resize(nf);
+  // (I - z D_0) drho = z D_0 rho*, drho = rho_s - rho*
+  rhs_->apply_delta(ys_.rho.data(), imp_b_.data());
+  const std::vector<double>& rate = rhs_->delta_rate();
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < nf; ++i) {
+    imp_b_[i] *= z;
+    imp_inv_[i] = 1.0 / (1.0 + z * rate[i]);
+    imp_x_[i] = 0.0;
+  }
+  std::vector<double>& Ax = imp_k_;  // scratch of the operator
+  const LinearOperator op = [&](const double* in, double* out) {
+    rhs_->apply_delta(in, Ax.data());
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < nf; ++i) out[i] = in[i] - z * Ax[i];
+  };
+  const KrylovResult kr =
+      gmres(op, imp_b_.data(), imp_x_.data(), nf, imp_inv_.data(), nm.implicit_tolerance, 0.0,
+            nm.implicit_max_iterations, nm.implicit_restart, true, krylov_);
+  ++implicit_solves_;
+  implicit_products_ += kr.products + 1;  // and the one for the right-hand side
+  implicit_max_products_ = std::max<long>(implicit_max_products_, kr.products + 1);
+  if (!kr.converged) {
+    std::ostringstream os;
+    os.precision(6);
+    os << "diverged at step " << steps_ << ", t = " << t_ << " s: the implicit density-diffusion"
+       << " solve of stage " << s + 1 << " did not converge in " << kr.iterations
+       << " iterations (residual " << kr.residual_norm << " against " << nm.implicit_tolerance
+       << " x " << kr.rhs_norm << "; numerics.implicit_max_iterations)";
+    throw DivergenceError(os.str());
+  }
+  const double inv_z = 1.0 / z, c02 = phys_.c0 * phys_.c0, rho0 = phys_.rho0;
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < nf; ++i) {
+    const double rho = ys_.rho[i] + imp_x_[i];
+    ys_.rho[i] = rho;
+    fi[i] = imp_x_[i] * inv_z;
+    imp_k_[i] = m[i] * c02 * (rho - rho0) / (rho * rho);  // m p / rho^2 at the stage state
+  }
+  tot = rhs_->evaluate_density(ys_.rho.data(), m, nf, d);
+  tot.P_delta = block_dot(imp_k_.data(), fi.data(), nf, krylov_.partial);  // eq. 7 with fi
+  return finish_stage(tot, t, ty, tv, d);
+}
+
+double Simulation::step_ark(double t_limit) {
+  const ArkTableau& A = *ark_;
+  const int S = A.stages;
+  const std::size_t nf = p_.size();
+  if (steps_ % case_.numerics.reorder_every == 0) reorder();
+  const bool periodic = phys_.domain.periodic;
+  const double L = phys_.domain.L, D = phys_.domain.D;
+  constexpr int NI = EnergyIntegrals::kCount;
+  ys_.resize(nf);
+  fe_.resize(S);
+  fi_.resize(S);
+  for (int k = 0; k < S; ++k) {
+    fe_[k].resize(nf);
+    fi_[k].resize(nf);
+  }
+  // a state (stage or new) of particle i, positions wrapped into the periodic box
+  auto store = [&](auto& out, std::size_t i, double x, double y, double u, double v,
+                   double rho) {
+    if (periodic) {
+      x = wrap(x, L);
+      y = wrap(y, D);
+    }
+    out.x[i] = x;
+    out.y[i] = y;
+    out.u[i] = u;
+    out.v[i] = v;
+    out.rho[i] = rho;
+  };
+  double accI[NI] = {}, accFy = 0, accFtic = 0, accFud = 0;
+  double tv_s[ArkTableau::kMaxStages] = {}, a_s[ArkTableau::kMaxStages] = {};
+  auto accumulate = [&](const StageResult& sr, int k, double tv) {
+    const double w = A.b[k];
+    for (int q = 0; q < NI; ++q) accI[q] += w * sr.dI[q];
+    accFy += w * sr.tot.Fy_wall;
+    accFtic += w * sr.tot.Fy_tic;
+    accFud += w * sr.tot.Fy_udiv;
+    tv_s[k] = tv;
+    a_s[k] = sr.a_tank;
+  };
+  // stage 1 at the start state (explicit in both tableaux); the time step follows from it
+  const StageResult s0 = stage(p_.x.data(), p_.y.data(), p_.u.data(), p_.v.data(),
+                               p_.rho.data(), t_, tank_y_, tank_v_, fe_[0], true);
+  fi_[0] = fe_[0].rho_delta;
+  const double control = case_.numerics.dt_fixed > 0.0 ? 0.0 : case_.numerics.error_per_period;
+  ynew_.resize(nf);
+  StageResult s = s0;
+  double dt = 0;
+  while (true) {  // until the step-size control accepts the step
+    dt = choose_dt(s0, t_limit, dt_err_ > 0.0 ? dt_err_ : std::numeric_limits<double>::infinity());
+    std::fill(accI, accI + NI, 0.0);
+    accFy = accFtic = accFud = 0.0;
+    double errQ = 0.0;  // sum_s (b_s - d_s) of the residual rate (the quadrature part)
+    auto residual_rate = [](const StageResult& sr) {
+      const double* q = sr.dI;
+      using E = EnergyIntegrals;
+      return -q[E::kExt] + q[E::kV] + q[E::kVTurb] + q[E::kDelta] + q[E::kShift] + q[E::kTic] +
+             q[E::kHyd];
+    };
+    accumulate(s0, 0, tank_v_);
+    errQ += (A.b[0] - A.d[0]) * residual_rate(s0);
+    for (int st = 1; st < S; ++st) {
+      double ae[ArkTableau::kMaxStages], ai[ArkTableau::kMaxStages];
+      for (int k = 0; k < st; ++k) {
+        ae[k] = dt * A.ae[st][k];
+        ai[k] = dt * A.ai[st][k];
+      }
+#pragma omp parallel for schedule(static)
+      for (std::size_t i = 0; i < nf; ++i) {
+        double x = p_.x[i], y = p_.y[i], u = p_.u[i], v = p_.v[i], rho = p_.rho[i];
+        for (int k = 0; k < st; ++k) {
+          const Derivatives& f = fe_[k];
+          x += ae[k] * f.x[i];
+          y += ae[k] * f.y[i];
+          u += ae[k] * f.u[i];
+          v += ae[k] * f.v[i];
+          rho += ae[k] * f.rho[i] + ai[k] * fi_[k][i];
+        }
+        store(ys_, i, x, y, u, v, rho);
+      }
+      double ty = tank_y_, tv = tank_v_;
+      for (int k = 0; k < st; ++k) {
+        ty += ae[k] * tv_s[k];
+        tv += ae[k] * a_s[k];
+      }
+      s = implicit_stage(st, dt, t_ + A.c[st] * dt, ty, tv, fe_[st], fi_[st]);
+      accumulate(s, st, tv);
+      errQ += (A.b[st] - A.d[st]) * residual_rate(s);
+    }
+    // the new state with the weights b, and the energy difference to the embedded state
+    // (weights d), summed per block in a fixed order
+    double bw[ArkTableau::kMaxStages], ew[ArkTableau::kMaxStages];
+    for (int k = 0; k < S; ++k) {
+      bw[k] = dt * A.b[k];
+      ew[k] = dt * (A.b[k] - A.d[k]);
+    }
+    const double g = phys_.g, rho0 = phys_.rho0, c0 = phys_.c0;
+    constexpr std::size_t kBlock = 256;
+    const std::size_t nblocks = (nf + kBlock - 1) / kBlock;
+    std::vector<double>& partial = krylov_.partial;
+    partial.assign(nblocks, 0.0);
+#pragma omp parallel for schedule(static)
+    for (std::size_t blk = 0; blk < nblocks; ++blk) {
+      NeumaierSum dE;
+      for (std::size_t i = blk * kBlock; i < std::min(nf, (blk + 1) * kBlock); ++i) {
+        double x = p_.x[i], y = p_.y[i], u = p_.u[i], v = p_.v[i], rho = p_.rho[i];
+        double ey = 0, eu = 0, ev = 0, erho = 0;  // y_b - y_d
+        for (int k = 0; k < S; ++k) {
+          const Derivatives& f = fe_[k];
+          const double fr = f.rho[i] + fi_[k][i];
+          x += bw[k] * f.x[i];
+          y += bw[k] * f.y[i];
+          u += bw[k] * f.u[i];
+          v += bw[k] * f.v[i];
+          rho += bw[k] * fr;
+          ey += ew[k] * f.y[i];
+          eu += ew[k] * f.u[i];
+          ev += ew[k] * f.v[i];
+          erho += ew[k] * fr;
+        }
+        const double m = p_.m[i];
+        // E(y_b) - E(y_d): kinetic, potential and compressible parts of particle i
+        dE.add(0.5 * m * (eu * (2.0 * u - eu) + ev * (2.0 * v - ev)) + m * g * ey +
+               m * (compressible_energy(rho, rho0, c0) - compressible_energy(rho - erho, rho0, c0)));
+        store(ynew_, i, x, y, u, v, rho);
+      }
+      partial[blk] = dE.value();
+    }
+    if (!(control > 0.0)) break;
+    // The embedded estimate of this step's balance error, against its share of the budget:
+    // ratio = err / (error_per_period dE dt / T), of order dt^p (p the embedded order). The
+    // next step aims at ratio 1/2 (dt x (0.5 / ratio)^(1/p), within [0.2, 1.5] of this one);
+    // a step is redone only when its ratio exceeds 4: the estimate fluctuates by a factor of 2
+    // or 3 from step to step in the acoustic noise, and rejecting at 1 redid half the steps
+    // (measured at N = 20, period 1) without lowering the residual that the run checks.
+    const double err = std::fabs(compensated_sum(partial.data(), nblocks) + dt * errQ);
+    const double ratio = err / (control * dE_ * dt / T_);
+    const double fac = ratio > 0.0 ? std::pow(0.5 / ratio, 1.0 / A.embedded_order) : 1.5;
+    dt_err_ = dt * std::clamp(fac, 0.2, 1.5);
+    if (ratio <= 4.0) break;
+    ++rejected_steps_;
+  }
+  acoustic_steps_ += dt * (phys_.c0 + s0.tot.max_speed) / (case_.numerics.cfl * phys_.h);
+  std::swap(p_.x, ynew_.x);
+  std::swap(p_.y, ynew_.y);
+  std::swap(p_.u, ynew_.u);
+  std::swap(p_.v, ynew_.v);
+  std::swap(p_.rho, ynew_.rho);
+  double* I = I_.data();
+  for (int q = 0; q < NI; ++q) I[q] += dt * accI[q];
+  if (coupled_) {
+    for (int k = 0; k < S; ++k) {
+      tank_y_ += dt * A.b[k] * tv_s[k];
+      tank_v_ += dt * A.b[k] * a_s[k];
+    }
+    tank_a_ = s.a_tank;
+  }
+  if (!periodic && case_.numerics.wall_reflection) reflect_at_walls();
+  last_Fy_ = accFy;
+  last_Fy_tic_ = accFtic;
+  last_Fy_udiv_ = accFud;
   Fy_impulse_ += last_Fy_ * dt;
   Fy_window_ += dt;
   t_ += dt;
@@ -580,6 +843,12 @@ void Simulation::save_state(ByteWriter& w) const {
     w.put(x);
   w.put(steps_);
   w.put(reflections_);
+  w.put(acoustic_steps_);
+  w.put(implicit_solves_);
+  w.put(implicit_products_);
+  w.put(implicit_max_products_);
+  w.put(rejected_steps_);
+  w.put(dt_err_);
   w.put_array(I_.data(), EnergyIntegrals::kCount);
   w.put(I_.E_wall);
   w.put_vector(p_.x);
@@ -597,6 +866,12 @@ void Simulation::load_state(ByteReader& r) {
     *x = r.get<double>();
   steps_ = r.get<long>();
   reflections_ = r.get<long>();
+  acoustic_steps_ = r.get<double>();
+  implicit_solves_ = r.get<long>();
+  implicit_products_ = r.get<long>();
+  implicit_max_products_ = r.get<long>();
+  rejected_steps_ = r.get<long>();
+  dt_err_ = r.get<double>();
   r.get_array(I_.data(), EnergyIntegrals::kCount);
   I_.E_wall = r.get<double>();
   const std::size_t n = p_.size();

@@ -11,6 +11,7 @@
 
 #include "case.hpp"
 #include "energy.hpp"
+#include "krylov.hpp"
 #include "motion.hpp"
 #include "particles.hpp"
 #include "rhs.hpp"
@@ -141,9 +142,10 @@ class Simulation {
   /// std::runtime_error when the state does not fit (particle count, masses).
   void load_state(ByteReader& r);
 
-  /// Advances one RK4 step with the adaptive (or fixed) time step, shortened so as not to
-  /// pass t_limit (two equal steps instead of a sliver). Returns the dt used. Throws
-  /// DivergenceError when the time step collapses.
+  /// Advances one step of the case's integrator (RK4, or an IMEX scheme with the density
+  /// diffusion implicit) with the adaptive (or fixed) time step, shortened so as not to pass
+  /// t_limit (two equal steps instead of a sliver). Returns the dt used. Throws
+  /// DivergenceError when the time step collapses or an implicit solve fails.
   double step(double t_limit = std::numeric_limits<double>::infinity());
 
   /// Raises DivergenceError naming the particle if the state is non-finite or a particle
@@ -177,6 +179,19 @@ class Simulation {
   StageResult stage(const double* x, const double* y, const double* u, const double* v,
                     const double* rho, double t, double ty, double tv, Derivatives& d,
                     bool classify);
+  // The tank equation, the body force and the powers of a stage whose terms are evaluated.
+  StageResult finish_stage(const StageTotals& tot, double t, double ty, double tv,
+                           Derivatives& d);
+  // The time step of a step whose first stage is s, at most dt_cap, shortened so as not to
+  // pass t_limit.
+  double choose_dt(const StageResult& s, double t_limit,
+                   double dt_cap = std::numeric_limits<double>::infinity());
+  double step_rk4(double t_limit);
+  double step_ark(double t_limit);
+  // IMEX: solves stage s's implicit density diffusion at the state ys_ (rho: the predictor)
+  // and evaluates the stage there; returns the stage with d = its explicit derivatives.
+  StageResult implicit_stage(int s, double dt, double t, double ty, double tv, Derivatives& d,
+                             std::vector<double>& fi);
   // One classifying stage at the current state (the fields and the force of that state).
   StageResult stage_at_current_state();
   double adaptive_dt(const StageResult& s) const;
@@ -203,6 +218,17 @@ class Simulation {
   double last_force_udiv() const { return last_Fy_udiv_; }
   void set_momentum_diagnostics(bool on) { rhs_->set_momentum_diagnostics(on); }
   long steps() const { return steps_; }
+  /// The acoustic-limit step count of the run so far: sum over the steps of dt / dt_ac with
+  /// dt_ac = numerics.cfl h / (c0 + max|u|) at the step's first stage. steps() / this is the
+  /// time-step penalty kappa of the other limits (1 when the acoustic limit sets every step).
+  double acoustic_steps() const { return acoustic_steps_; }
+  /// IMEX integrators: implicit density-diffusion solves so far, their GMRES operator
+  /// products in all, and the most products one solve took (0 with RK4).
+  long implicit_solves() const { return implicit_solves_; }
+  long implicit_products() const { return implicit_products_; }
+  long implicit_max_products() const { return implicit_max_products_; }
+  /// IMEX steps redone with a shorter dt by the step-size control (numerics.error_per_period).
+  long rejected_steps() const { return rejected_steps_; }
   /// Number of wall reflections of spray particles so far.
   long reflections() const { return reflections_; }
 
@@ -225,9 +251,21 @@ class Simulation {
   long steps_ = 0;
   long reflections_ = 0;
   EnergyIntegrals I_;
+  double acoustic_steps_ = 0;
+  long implicit_solves_ = 0, implicit_products_ = 0, implicit_max_products_ = 0;
+  long rejected_steps_ = 0;
+  double dt_err_ = 0;  // IMEX: the step the error control allows next (0: no bound yet)
   // RK4 work arrays
   Particles ys_;
   Derivatives k_, acc_;
+  // IMEX: the tableau (null for RK4), the explicit derivatives and the implicit density rates
+  // of every stage, the solver's work vectors
+  const struct ArkTableau* ark_ = nullptr;
+  std::vector<Derivatives> fe_;
+  std::vector<std::vector<double>> fi_;
+  std::vector<double> imp_b_, imp_x_, imp_inv_, imp_k_;
+  Derivatives ynew_;  // IMEX: the new state until the step is accepted
+  KrylovWork krylov_;
 };
 
 }  // namespace slosh

@@ -377,8 +377,9 @@ int command_convergence(const SimOptions& o) {
   return code;
 }
 
-/// reports/make_report.py: $SLOSH_REPORT_SCRIPT, else beside the executable's tree
-/// (build/slosh-study -> ../reports, bin/slosh-study -> ../share/slosh/reports).
+/// reports/make_report.py: $SLOSH_REPORT_SCRIPT; else beside the executable's tree
+/// (bin/slosh-study -> ../share/slosh/reports, build/slosh-study -> ../reports); else the
+/// install location and the source tree recorded when the build was configured.
 std::string find_report_script() {
   if (const char* env = std::getenv("SLOSH_REPORT_SCRIPT"); env && *env) {
     if (!fs::is_regular_file(env)) {
@@ -388,11 +389,15 @@ std::string find_report_script() {
   }
   std::error_code ec;
   const fs::path exe_dir = fs::read_symlink("/proc/self/exe", ec).parent_path();
-  for (const fs::path rel : {"../reports", "../../reports", "../share/slosh/reports"}) {
-    const fs::path p = (exe_dir / rel / "make_report.py").lexically_normal();
+  std::vector<fs::path> candidates;
+  for (const fs::path rel : {"../share/slosh/reports", "../reports", "../../reports"})
+    candidates.push_back((exe_dir / rel / "make_report.py").lexically_normal());
+  candidates.emplace_back(SLOSH_INSTALLED_REPORT_SCRIPT);
+  candidates.emplace_back(SLOSH_SOURCE_REPORT_SCRIPT);
+  for (const fs::path& p : candidates)
     if (fs::is_regular_file(p, ec)) return p.string();
-  }
   throw InputError("report: cannot find reports/make_report.py near " + exe_dir.string() +
+                   ", at " SLOSH_INSTALLED_REPORT_SCRIPT " or at " SLOSH_SOURCE_REPORT_SCRIPT
                    " (set SLOSH_REPORT_SCRIPT to its path)");
 }
 

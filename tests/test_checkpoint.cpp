@@ -139,6 +139,13 @@ TEST(Checkpoint, CoupledRunContinuesBitForBit) {
   check_stop_and_continue(small_case("water-coupled", 10, 0.3), 101);
 }
 
+TEST(Checkpoint, ImexRunContinuesBitForBit) {
+  // ARK4 with its step-size control: the allowed next step and the solver counts carry over
+  Case c = small_case("water-coupled", 10, 0.3);
+  c.numerics.integrator = Integrator::ARK4;
+  check_stop_and_continue(c, 23);
+}
+
 TEST(Bytes, StreamingWriterWritesTheSameBytesAndChecksum) {
   // small values around the block boundary, an array longer than a block, a string
   std::vector<double> big(ByteWriter::kBlock / sizeof(double) + 3);

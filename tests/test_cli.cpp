@@ -420,15 +420,23 @@ TEST_F(CliTest, RepeatedSignalWithinASecondIsOneRequest) {
   // saw exactly that with `timeout -s HUP`: exit 129, no checkpoint). Here the shell sends SIGTERM
   // then SIGHUP back to back; with an idle core the first is often handled before the second
   // comes (the old SA_RESETHAND handler then died of the second in about half the tries here).
+  // The signals go once the run has made its output folder (after the handlers are installed;
+  // a fixed delay of 0.7 s was too short on a loaded machine: the default action killed it).
   const std::string cmd = "cd '" + tmp_.string() + "' && ('" + kExe +
                           "' run water-forced --N 16 --quiet --threads 1 --periods 3 --out t"
-                          " >stdout.txt 2>stderr.txt & p=$!; sleep 0.7; kill -TERM $p;"
-                          " kill -HUP $p 2>/dev/null; wait $p)";
+                          " >stdout.txt 2>stderr.txt & p=$!;"
+                          " for i in $(seq 1200); do [ -d t ] && break; sleep 0.05; done;"
+                          " kill -TERM $p; kill -HUP $p 2>/dev/null; wait $p)";
   const int status = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(status));
   const std::string err = slurp(tmp_ / "stderr.txt");
-  EXPECT_EQ(WEXITSTATUS(status), 128 + 15) << err;
-  EXPECT_NE(err.find("signal 15"), std::string::npos) << err;
+  // The first signal delivered is the request. Usually SIGTERM; when both are pending at once
+  // (the process was descheduled between the two kills, as on a loaded machine), the kernel
+  // delivers the lower-numbered SIGHUP first. Either way the exit code and the message name
+  // the same one signal, and the second did not end the run before its checkpoint.
+  const int code = WEXITSTATUS(status);
+  ASSERT_TRUE(code == 128 + 15 || code == 128 + 1) << code << ": " << err;
+  EXPECT_NE(err.find("signal " + std::to_string(code - 128) + ":"), std::string::npos) << err;
   EXPECT_TRUE(fs::exists(tmp_ / "t" / "checkpoint.bin"));
   EXPECT_FALSE(fs::exists(tmp_ / "t" / "run.json"));
 }
@@ -464,6 +472,34 @@ TEST_F(CliTest, ReportRunsTheScriptAndMapsItsFailures) {
   const Result missing = run("report r", "SLOSH_REPORT_SCRIPT=/nonexistent/make_report.py ");
   EXPECT_EQ(missing.code, 2);
   EXPECT_NE(missing.err.find("/nonexistent/make_report.py"), std::string::npos) << missing.err;
+}
+
+// The script is found from a binary outside the build tree: in the install layout
+// (PREFIX/bin/slosh-study with PREFIX/share/slosh/reports/make_report.py), and otherwise at the
+// source tree recorded when the build was configured.
+TEST_F(CliTest, ReportFindsItsScriptFromABinaryOutsideTheTree) {
+  ASSERT_EQ(run(kTinyRun + " --out r").code, 0);
+  const fs::path prefix = tmp_ / "prefix";
+  fs::create_directories(prefix / "bin");
+  fs::copy_file(kExe, prefix / "bin" / "slosh-study");
+  fs::permissions(prefix / "bin" / "slosh-study", fs::perms::owner_all);
+  auto report_with_copy = [&] {
+    const std::string cmd = "cd '" + tmp_.string() + "' && '" + (prefix / "bin" / "slosh-study").string() +
+                            "' report r >stdout.txt 2>stderr.txt";
+    const int status = std::system(cmd.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  };
+  // no share/ beside it: the configured source tree's script (it runs, or says what it lacks)
+  const int code = report_with_copy();
+  const std::string err = slurp(tmp_ / "stderr.txt");
+  EXPECT_EQ(err.find("cannot find"), std::string::npos) << err;
+  EXPECT_TRUE(code == 0 || err.find("matplotlib") != std::string::npos) << code << ": " << err;
+  // the install layout wins over the configured paths
+  fs::create_directories(prefix / "share" / "slosh" / "reports");
+  std::ofstream(prefix / "share" / "slosh" / "reports" / "make_report.py")
+      << "import pathlib, sys\npathlib.Path('installed-script-ran').write_text('yes')\n";
+  EXPECT_EQ(report_with_copy(), 0) << slurp(tmp_ / "stderr.txt");
+  EXPECT_TRUE(fs::exists(tmp_ / "installed-script-ran"));
 }
 
 // ---- ensembles --------------------------------------------------------------------------------

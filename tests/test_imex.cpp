@@ -1,0 +1,394 @@
+// The IMEX integrators (numerics.integrator = ark3 / ark4): the tableaux, the deterministic
+// GMRES, the frozen density-diffusion operator, the implicit stage, and runs with them.
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+#include "case_io.hpp"
+#include "krylov.hpp"
+#include "rhs.hpp"
+#include "simulation.hpp"
+#include "tableau.hpp"
+
+namespace slosh {
+namespace {
+
+// ------------------------------------------------------------------ tableaux
+
+using Mat = double[ArkTableau::kMaxStages][ArkTableau::kMaxStages];
+
+// b . (A1 (A2 c)) and the other sums of the order conditions, for s stages
+double dot(const double* a, const double* b, int s) {
+  double r = 0;
+  for (int i = 0; i < s; ++i) r += a[i] * b[i];
+  return r;
+}
+void matvec(const Mat& A, const double* x, double* y, int s) {
+  for (int i = 0; i < s; ++i) {
+    y[i] = 0;
+    for (int j = 0; j < s; ++j) y[i] += A[i][j] * x[j];
+  }
+}
+
+// Order conditions up to order 4 of each tableau and of their coupling (Kennedy & Carpenter
+// 2003, section 3: every tree with its vertices coloured explicit or implicit), row sums,
+// explicitness of ae, the ESDIRK structure and stiff accuracy of ai.
+void check_tableau(const ArkTableau& t) {
+  SCOPED_TRACE(t.name);
+  const int s = t.stages;
+  const double tol = 1e-12;
+  double c2[ArkTableau::kMaxStages], c3[ArkTableau::kMaxStages];
+  for (int i = 0; i < s; ++i) {
+    double re = 0, ri = 0;
+    for (int j = 0; j < s; ++j) {
+      re += t.ae[i][j];
+      ri += t.ai[i][j];
+      if (j >= i) {
+        EXPECT_EQ(t.ae[i][j], 0.0) << "ae not explicit at " << i << "," << j;
+      }
+      if (j > i) {
+        EXPECT_EQ(t.ai[i][j], 0.0) << "ai not diagonally implicit at " << i << "," << j;
+      }
+    }
+    EXPECT_NEAR(re, t.c[i], tol) << "row sum of ae, row " << i;
+    EXPECT_NEAR(ri, t.c[i], tol) << "row sum of ai, row " << i;
+    EXPECT_NEAR(t.ai[s - 1][i], t.b[i], tol) << "stiff accuracy";
+    if (i > 0) {
+      EXPECT_NEAR(t.ai[i][i], t.ai[1][1], tol) << "constant diagonal";
+    }
+    c2[i] = t.c[i] * t.c[i];
+    c3[i] = c2[i] * t.c[i];
+  }
+  EXPECT_EQ(t.ai[0][0], 0.0);
+  double one[ArkTableau::kMaxStages];
+  std::fill(one, one + s, 1.0);
+  EXPECT_NEAR(dot(t.b, one, s), 1.0, tol);
+  EXPECT_NEAR(dot(t.b, t.c, s), 0.5, tol);
+  EXPECT_NEAR(dot(t.b, c2, s), 1.0 / 3.0, tol);
+  const Mat* As[2] = {&t.ae, &t.ai};
+  for (const Mat* A1 : As) {
+    double Ac[ArkTableau::kMaxStages], Ac2[ArkTableau::kMaxStages];
+    matvec(*A1, t.c, Ac, s);
+    matvec(*A1, c2, Ac2, s);
+    EXPECT_NEAR(dot(t.b, Ac, s), 1.0 / 6.0, tol);
+    if (t.order < 4) continue;
+    EXPECT_NEAR(dot(t.b, c3, s), 0.25, tol);
+    double cAc[ArkTableau::kMaxStages];
+    for (int i = 0; i < s; ++i) cAc[i] = t.c[i] * Ac[i];
+    EXPECT_NEAR(dot(t.b, cAc, s), 1.0 / 8.0, tol);
+    EXPECT_NEAR(dot(t.b, Ac2, s), 1.0 / 12.0, tol);
+    for (const Mat* A2 : As) {
+      double AAc[ArkTableau::kMaxStages];
+      matvec(*A2, Ac, AAc, s);
+      EXPECT_NEAR(dot(t.b, AAc, s), 1.0 / 24.0, tol);
+    }
+    // b . (c o (A c)) with the c of the other tableau is the same c: nothing more to check
+  }
+}
+
+TEST(ImexTableau, Ark3SatisfiesItsOrderConditions) { check_tableau(ark3_tableau()); }
+TEST(ImexTableau, Ark4SatisfiesItsOrderConditions) { check_tableau(ark4_tableau()); }
+
+// ------------------------------------------------------------------ GMRES
+
+// 1D convection-diffusion on n points, (I - z (D2 + a D1)) x = b: non-symmetric, with a
+// diagonal that varies, like the implicit stage.
+struct TestSystem {
+  std::size_t n;
+  std::vector<double> diag, lower, upper;
+  void apply(const double* x, double* y) const {
+    for (std::size_t i = 0; i < n; ++i) {
+      y[i] = diag[i] * x[i];
+      if (i > 0) y[i] += lower[i] * x[i - 1];
+      if (i + 1 < n) y[i] += upper[i] * x[i + 1];
+    }
+  }
+};
+
+TestSystem make_system(std::size_t n) {
+  TestSystem s{n, std::vector<double>(n), std::vector<double>(n), std::vector<double>(n)};
+  for (std::size_t i = 0; i < n; ++i) {
+    const double z = 5.0 + 20.0 * std::sin(0.01 * static_cast<double>(i)) *
+                               std::sin(0.01 * static_cast<double>(i));
+    s.diag[i] = 1.0 + 2.0 * z;
+    s.lower[i] = -z * 1.3;
+    s.upper[i] = -z * 0.7;
+  }
+  return s;
+}
+
+TEST(ImexKrylov, GmresSolvesANonSymmetricSystemToItsTolerance) {
+  const std::size_t n = 3000;
+  const TestSystem sys = make_system(n);
+  std::vector<double> x_true(n), b(n), x(n, 0.0), inv(n), r(n);
+  for (std::size_t i = 0; i < n; ++i) x_true[i] = std::cos(0.37 * static_cast<double>(i));
+  sys.apply(x_true.data(), b.data());
+  for (std::size_t i = 0; i < n; ++i) inv[i] = 1.0 / sys.diag[i];
+  const LinearOperator op = [&](const double* in, double* out) { sys.apply(in, out); };
+  KrylovWork work;
+  for (double tol : {1e-6, 1e-10}) {
+    const KrylovResult kr = gmres(op, b.data(), x.data(), n, inv.data(), tol, 0.0, 2000, 20,
+                                  true, work);
+    ASSERT_TRUE(kr.converged) << "tol " << tol << ": residual " << kr.residual_norm;
+    sys.apply(x.data(), r.data());
+    double rr = 0, bb = 0, err = 0, xx = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      rr += (b[i] - r[i]) * (b[i] - r[i]);
+      bb += b[i] * b[i];
+      err += (x[i] - x_true[i]) * (x[i] - x_true[i]);
+      xx += x_true[i] * x_true[i];
+    }
+    // the true residual meets the tolerance (the estimate may be below it by round-off)
+    EXPECT_LE(std::sqrt(rr), 1.01 * tol * std::sqrt(bb)) << "tol " << tol;
+    EXPECT_GT(std::sqrt(rr), 1e-4 * tol * std::sqrt(bb)) << "it should stop near the tolerance";
+    // cond(A) is about 30 here: the error follows the residual
+    EXPECT_LE(std::sqrt(err), 100 * tol * std::sqrt(xx)) << "tol " << tol;
+    EXPECT_GE(kr.iterations, 2);
+  }
+  // too few iterations: reported as not converged, with its residual
+  const KrylovResult few =
+      gmres(op, b.data(), x.data(), n, inv.data(), 1e-12, 0.0, 3, 20, true, work);
+  EXPECT_FALSE(few.converged);
+  EXPECT_EQ(few.iterations, 3);
+  EXPECT_GT(few.residual_norm, 1e-12 * few.rhs_norm);
+}
+
+TEST(ImexKrylov, GmresRestartsAndIsThreadIndependent) {
+  const std::size_t n = 2000;
+  const TestSystem sys = make_system(n);
+  std::vector<double> b(n), inv(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    b[i] = std::sin(0.11 * static_cast<double>(i)) + 0.1;
+    inv[i] = 1.0 / sys.diag[i];
+  }
+  const LinearOperator op = [&](const double* in, double* out) { sys.apply(in, out); };
+  const int saved = omp_get_max_threads();
+  std::vector<double> x1(n), x2(n);
+  KrylovWork work;
+  omp_set_num_threads(1);
+  const KrylovResult a = gmres(op, b.data(), x1.data(), n, inv.data(), 1e-9, 0.0, 500, 4, true,
+                               work);
+  omp_set_num_threads(2);
+  const KrylovResult c = gmres(op, b.data(), x2.data(), n, inv.data(), 1e-9, 0.0, 500, 4, true,
+                               work);
+  omp_set_num_threads(saved);
+  ASSERT_TRUE(a.converged);
+  EXPECT_GT(a.products, a.iterations) << "restart 4 should need restarts (true residuals)";
+  EXPECT_EQ(a.iterations, c.iterations);
+  EXPECT_EQ(std::memcmp(x1.data(), x2.data(), n * sizeof(double)), 0);
+}
+
+// ------------------------------------------------------------------ the operator
+
+// A violent state: water-forced at N = 12 after 0.4 T with RK4 (the liquid has hit the floor
+// and the roof region, ||D|| is large).
+Simulation& violent_state() {
+  static Simulation* sim = [] {
+    Case c = builtin_case("water-forced");
+    c.numerics.N = 12;
+    c.time.periods = 0.4;
+    auto* s = new Simulation(c, 3);
+    const RunResult r = s->run();
+    EXPECT_EQ(r.status, RunStatus::Ok) << r.message;
+    return s;
+  }();
+  return *sim;
+}
+
+TEST(ImexOperator, AppliedToItsOwnDensityItIsTheDensityDiffusionOfTheRhs) {
+  Simulation& sim = violent_state();
+  const Particles& p = sim.particles();
+  const std::size_t nf = p.size();
+  Rhs rhs(sim.physics());
+  Derivatives d;
+  rhs.evaluate(p.x.data(), p.y.data(), p.u.data(), p.v.data(), p.rho.data(), p.m.data(), nf, d,
+               true);
+  Rhs op(sim.physics());
+  // the classes of the first evaluation (prepare_delta does not reclassify): evaluate first
+  op.evaluate(p.x.data(), p.y.data(), p.u.data(), p.v.data(), p.rho.data(), p.m.data(), nf, d,
+              true);
+  op.prepare_delta(p.x.data(), p.y.data(), p.u.data(), p.v.data(), p.rho.data(), p.m.data(), nf);
+  std::vector<double> Ar(nf);
+  op.apply_delta(p.rho.data(), Ar.data());
+  double maxd = 0, maxerr = 0, max_rate = 0;
+  for (std::size_t i = 0; i < nf; ++i) {
+    maxd = std::max(maxd, std::fabs(d.rho_delta[i]));
+    maxerr = std::max(maxerr, std::fabs(Ar[i] - d.rho_delta[i]));
+    max_rate = std::max(max_rate, op.delta_rate()[i]);
+  }
+  ASSERT_GT(maxd, 0.0);
+  EXPECT_LE(maxerr, 1e-5 * maxd) << "max |D_0 rho - rho_delta| " << maxerr << " of " << maxd;
+  EXPECT_GT(max_rate, 0.0);
+  // linear and homogeneous: a constant field has no diffusion, a sum is the sum
+  std::vector<double> one(nf, 1000.0), r2(nf), a2(nf), a3(nf);
+  op.apply_delta(one.data(), a2.data());
+  for (double v : a2) EXPECT_LE(std::fabs(v), 1e-9 * maxd);
+  for (std::size_t i = 0; i < nf; ++i) r2[i] = 2.0 * p.rho[i] + one[i];
+  op.apply_delta(r2.data(), a3.data());
+  double lin = 0;
+  for (std::size_t i = 0; i < nf; ++i) lin = std::max(lin, std::fabs(a3[i] - 2.0 * Ar[i]));
+  EXPECT_LE(lin, 1e-9 * maxd);
+}
+
+// The implicit stage as simulation.cpp solves it: (I - z D_0) drho = z D_0 rho*. Its rate
+// fi = drho / z is D_0(rho* + drho) up to the solver tolerance, and the power booked from fi
+// is the pair-by-pair power of the density diffusion at the stage density.
+TEST(ImexOperator, ImplicitStageRateIsTheOperatorAtTheStageDensity) {
+  Simulation& sim = violent_state();
+  const Particles& p = sim.particles();
+  const std::size_t nf = p.size();
+  const Physics& ph = sim.physics();
+  Rhs op(ph);
+  Derivatives d;
+  op.evaluate(p.x.data(), p.y.data(), p.u.data(), p.v.data(), p.rho.data(), p.m.data(), nf, d,
+              true);
+  op.prepare_delta(p.x.data(), p.y.data(), p.u.data(), p.v.data(), p.rho.data(), p.m.data(), nf);
+  double max_rate = 0;
+  for (double r : op.delta_rate()) max_rate = std::max(max_rate, r);
+  const double z = 40.0 / max_rate;  // far beyond the explicit limit: z max_rate = 40
+  std::vector<double> b(nf), x(nf), inv(nf), Ax(nf), fi(nf), rho_s(nf), Ds(nf);
+  op.apply_delta(p.rho.data(), b.data());
+  for (std::size_t i = 0; i < nf; ++i) {
+    b[i] *= z;
+    inv[i] = 1.0 / (1.0 + z * op.delta_rate()[i]);
+  }
+  const LinearOperator A = [&](const double* in, double* out) {
+    op.apply_delta(in, Ax.data());
+    for (std::size_t i = 0; i < nf; ++i) out[i] = in[i] - z * Ax[i];
+  };
+  KrylovWork work;
+  const double tol = 1e-10;
+  const KrylovResult kr = gmres(A, b.data(), x.data(), nf, inv.data(), tol, 0.0, 500, 20, true,
+                                work);
+  ASSERT_TRUE(kr.converged) << kr.residual_norm;
+  for (std::size_t i = 0; i < nf; ++i) {
+    rho_s[i] = p.rho[i] + x[i];
+    fi[i] = x[i] / z;
+  }
+  op.apply_delta(rho_s.data(), Ds.data());
+  double maxD = 0, maxerr = 0;
+  NeumaierSum P_fi, P_pairs;
+  for (std::size_t i = 0; i < nf; ++i) {
+    maxD = std::max(maxD, std::fabs(Ds[i]));
+    maxerr = std::max(maxerr, std::fabs(fi[i] - Ds[i]));
+    const double k = p.m[i] * ph.c0 * ph.c0 * (rho_s[i] - ph.rho0) / (rho_s[i] * rho_s[i]);
+    P_fi.add(k * fi[i]);
+    P_pairs.add(k * Ds[i]);
+  }
+  ASSERT_GT(maxD, 0.0);
+  // ||r|| <= tol ||b|| with ||b|| = z ||D_0 rho*||: the rate error is of order tol ||D_0 rho*||
+  EXPECT_LE(maxerr, 1e-6 * maxD) << "fi - D_0(rho_s)";
+  EXPECT_NEAR(P_fi.value(), P_pairs.value(), 1e-6 * std::fabs(P_pairs.value()));
+  EXPECT_LT(P_pairs.value(), 0.0) << "density diffusion dissipates";
+  // stiff: the implicit step damps the diffusion rate (z D_0 is far beyond the explicit limit)
+  double maxD0 = 0;
+  for (std::size_t i = 0; i < nf; ++i) maxD0 = std::max(maxD0, std::fabs(b[i] / z));
+  EXPECT_LT(maxD, maxD0);
+}
+
+// ------------------------------------------------------------------ runs
+
+Case imex_case(Integrator integ, int N, double periods) {
+  Case c = builtin_case("water-forced");
+  c.numerics.integrator = integ;
+  c.numerics.N = N;
+  c.time.periods = periods;
+  return c;
+}
+
+// max |R| at t = 0.05 s of water-forced N = 12 with every term on, fixed dt (the smooth
+// release: no particle crosses a class threshold inside a step, classes are frozen per step)
+double residual_at(Integrator integ, double dt) {
+  Case c = imex_case(integ, 12, 0.05 * 6.51);
+  c.numerics.dt_fixed = dt;
+  Simulation sim(c, 1);
+  const RunResult r = sim.run();
+  EXPECT_EQ(r.status, RunStatus::Ok) << r.message;
+  return r.max_abs_residual_over_dE;
+}
+
+TEST(ImexRun, ResidualFallsAtTheSchemesOrderUnderDtHalving) {
+  for (Integrator integ : {Integrator::ARK3, Integrator::ARK4}) {
+    const int order = integ == Integrator::ARK3 ? 3 : 4;
+    const double a = residual_at(integ, 8e-5), b = residual_at(integ, 4e-5);
+    SCOPED_TRACE(order);
+    EXPECT_GT(a, 0.0);
+    // the residual of a step is of order dt^(p+1), over a fixed time dt^p: 2^p when halved
+    EXPECT_GE(a / b, 0.7 * std::pow(2.0, order)) << a << " -> " << b;
+    EXPECT_LE(b, 1e-5);
+  }
+}
+
+TEST(ImexRun, ViolentRunPassesTheBalanceAtTheAcousticStep) {
+  Case c = imex_case(Integrator::ARK4, 12, 1.0);
+  Simulation sim(c, 2);
+  const RunResult r = sim.run();
+  ASSERT_EQ(r.status, RunStatus::Ok) << r.message;
+  EXPECT_LE(r.max_abs_residual_over_dE, c.balance.tolerance);
+  EXPECT_EQ(r.checked_steps, r.steps);
+  const double kappa = static_cast<double>(sim.steps()) / sim.acoustic_steps();
+  EXPECT_LE(kappa, 1.5) << "the acoustic limit should set most steps";
+  EXPECT_GT(sim.implicit_solves(), 0);
+  EXPECT_GT(sim.integrals().E_delta, 0.0) << "density diffusion dissipates";
+}
+
+// The coupled tank is integrated in the same stages (explicit tableau); both the liquid's
+// budget and the lab-frame budget of liquid and tank close.
+TEST(ImexRun, CoupledRunPassesTheBalance) {
+  Case c = builtin_case("water-coupled");
+  c.numerics.integrator = Integrator::ARK4;
+  c.numerics.N = 10;
+  c.time.periods = 0.6;
+  Simulation sim(c, 4);
+  const RunResult r = sim.run();
+  ASSERT_EQ(r.status, RunStatus::Ok) << r.message;
+  EXPECT_LE(r.max_abs_residual_over_dE, c.balance.tolerance);
+  EXPECT_LE(std::fabs(sim.residual_system()) / sim.dE(), c.balance.tolerance);
+  EXPECT_GT(std::fabs(sim.tank().v), 0.0) << "the tank should move";
+}
+
+// A step whose estimated error exceeds the budget is redone: with a budget 100 times smaller
+// than the default the control must reject steps and shorten them, and the balance closes
+// more tightly than with the default.
+TEST(ImexRun, StepSizeControlRejectsAndShortens) {
+  Case loose = imex_case(Integrator::ARK4, 10, 0.3);
+  Case tight = loose;
+  tight.numerics.error_per_period = 1e-6;
+  Simulation a(loose, 5), b(tight, 5);
+  const RunResult ra = a.run(), rb = b.run();
+  ASSERT_EQ(ra.status, RunStatus::Ok) << ra.message;
+  ASSERT_EQ(rb.status, RunStatus::Ok) << rb.message;
+  EXPECT_GT(b.steps(), a.steps());
+  EXPECT_GT(b.rejected_steps(), 0);
+  EXPECT_LT(rb.max_abs_residual_over_dE, ra.max_abs_residual_over_dE);
+}
+
+TEST(ImexRun, OneAndTwoThreadsGiveBitwiseIdenticalSeries) {
+  Case c = imex_case(Integrator::ARK3, 12, 0.3);
+  const int saved = omp_get_max_threads();
+  auto run_with = [&](int threads) {
+    omp_set_num_threads(threads);
+    Simulation sim(c, 7);
+    return sim.run();
+  };
+  const RunResult r1 = run_with(1);
+  const RunResult r2 = run_with(2);
+  omp_set_num_threads(saved);
+  ASSERT_EQ(r1.status, RunStatus::Ok) << r1.message;
+  ASSERT_EQ(r2.status, RunStatus::Ok) << r2.message;
+  EXPECT_EQ(r1.steps, r2.steps);
+  ASSERT_EQ(r1.series.rows(), r2.series.rows());
+  long differing = 0;
+  for (std::size_t k = 0; k < r1.series.names.size(); ++k)
+    for (std::size_t i = 0; i < r1.series.columns[k].size(); ++i)
+      if (std::memcmp(&r1.series.columns[k][i], &r2.series.columns[k][i], sizeof(double)) != 0)
+        ++differing;
+  EXPECT_EQ(differing, 0);
+}
+
+}  // namespace
+}  // namespace slosh
