@@ -325,6 +325,16 @@ TEST(CaseErrors, OtherRanges) {
   expect_input_error([] { from_text(R"({"numerics":{"cfl":3.5}})"); }, {"numerics.cfl"});
   expect_input_error([] { from_text(R"({"numerics":{"dt_collapse":1}})"); },
                      {"numerics.dt_collapse"});
+  expect_input_error([] { from_text(R"({"numerics":{"integrator":"rk5"}})"); },
+                     {"numerics.integrator", "ark4"});
+  expect_input_error([] { from_text(R"({"numerics":{"implicit_tolerance":0}})"); },
+                     {"numerics.implicit_tolerance"});
+  expect_input_error([] { from_text(R"({"numerics":{"implicit_max_iterations":0}})"); },
+                     {"numerics.implicit_max_iterations"});
+  expect_input_error([] { from_text(R"({"numerics":{"implicit_restart":0}})"); },
+                     {"numerics.implicit_restart"});
+  expect_input_error([] { from_text(R"({"numerics":{"error_per_period":-1e-4}})"); },
+                     {"numerics.error_per_period"});
   expect_input_error([] { from_text(R"({"tank":{"meniscus_angle_deg":90}})"); },
                      {"tank.meniscus_angle_deg"});
   expect_input_error([] { from_text(R"({"tank":{"vortex_U":1}})"); },

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <string>
 #include <vector>
 
 #include "case_io.hpp"
@@ -365,6 +366,20 @@ TEST(ImexRun, StepSizeControlRejectsAndShortens) {
   EXPECT_GT(b.steps(), a.steps());
   EXPECT_GT(b.rejected_steps(), 0);
   EXPECT_LT(rb.max_abs_residual_over_dE, ra.max_abs_residual_over_dE);
+}
+
+// A solve that does not reach its tolerance stops the run as a divergence that names the
+// step, the time, the stage and the option to raise.
+TEST(ImexRun, UnconvergedSolveStopsTheRunWithItsReason) {
+  Case c = imex_case(Integrator::ARK3, 8, 0.05);
+  c.numerics.implicit_max_iterations = 1;
+  c.numerics.implicit_tolerance = 1e-14;
+  Simulation sim(c, 1);
+  const RunResult r = sim.run();
+  ASSERT_EQ(r.status, RunStatus::Diverged);
+  EXPECT_NE(r.message.find("at step 0"), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find("stage 2"), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find("numerics.implicit_max_iterations"), std::string::npos) << r.message;
 }
 
 TEST(ImexRun, OneAndTwoThreadsGiveBitwiseIdenticalSeries) {
