@@ -42,8 +42,16 @@ KrylovResult gmres(const LinearOperator& A, const double* b, double* x, std::siz
   W.r.resize(n);
   res.rhs_norm = std::sqrt(block_dot(b, b, n, W.partial));
   const double target = std::max(rel_tol * res.rhs_norm, abs_tol);
-  // Hessenberg matrix (column-major, (m + 1) x m), Givens rotations, the rotated rhs
-  std::vector<double> H((m + 1) * m), cs(m), sn(m), g(m + 1), y(m);
+  W.H.resize((m + 1) * m);
+  W.cs.resize(m);
+  W.sn.resize(m);
+  W.g.resize(m + 1);
+  W.y.resize(m);
+  std::vector<double>& H = W.H;
+  std::vector<double>& cs = W.cs;
+  std::vector<double>& sn = W.sn;
+  std::vector<double>& g = W.g;
+  std::vector<double>& y = W.y;
   auto precondition = [&](const double* in, double* out) {
     if (inv_diag) {
 #pragma omp parallel for schedule(static)

@@ -31,6 +31,8 @@ struct KrylovWork {
   std::vector<std::vector<double>> V;  // Krylov basis, restart + 1 vectors
   std::vector<double> w, z, r;
   std::vector<double> partial;         // block partial sums of the inner products
+  // Hessenberg matrix (column-major, (restart + 1) x restart), Givens rotations, rotated rhs
+  std::vector<double> H, cs, sn, g, y;
 };
 
 /// Deterministic inner product (see the file comment).
