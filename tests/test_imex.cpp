@@ -14,6 +14,7 @@
 #include "rhs.hpp"
 #include "simulation.hpp"
 #include "tableau.hpp"
+#include "thread_check.hpp"
 
 namespace slosh {
 namespace {
@@ -383,26 +384,7 @@ TEST(ImexRun, UnconvergedSolveStopsTheRunWithItsReason) {
 }
 
 TEST(ImexRun, OneAndTwoThreadsGiveBitwiseIdenticalSeries) {
-  Case c = imex_case(Integrator::ARK3, 12, 0.3);
-  const int saved = omp_get_max_threads();
-  auto run_with = [&](int threads) {
-    omp_set_num_threads(threads);
-    Simulation sim(c, 7);
-    return sim.run();
-  };
-  const RunResult r1 = run_with(1);
-  const RunResult r2 = run_with(2);
-  omp_set_num_threads(saved);
-  ASSERT_EQ(r1.status, RunStatus::Ok) << r1.message;
-  ASSERT_EQ(r2.status, RunStatus::Ok) << r2.message;
-  EXPECT_EQ(r1.steps, r2.steps);
-  ASSERT_EQ(r1.series.rows(), r2.series.rows());
-  long differing = 0;
-  for (std::size_t k = 0; k < r1.series.names.size(); ++k)
-    for (std::size_t i = 0; i < r1.series.columns[k].size(); ++i)
-      if (std::memcmp(&r1.series.columns[k][i], &r2.series.columns[k][i], sizeof(double)) != 0)
-        ++differing;
-  EXPECT_EQ(differing, 0);
+  expect_same_bits_on_one_and_two_threads(imex_case(Integrator::ARK3, 12, 0.3), 7);
 }
 
 }  // namespace
