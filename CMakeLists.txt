@@ -21,6 +21,8 @@ find_package(MPI REQUIRED COMPONENTS CXX)
 find_package(GTest CONFIG REQUIRED)
 
 add_compile_options(-Wall -Wextra)
+# sqrt without errno: a branch-free sqrt, so that the pair loops vectorise (slosh never reads errno)
+add_compile_options(-fno-math-errno)
 if(SLOSH_WERROR)
   add_compile_options(-Werror)
 endif()

@@ -126,6 +126,7 @@ void visit_fields(CaseT& c, Visitor&& v) {
   v("numerics", "dt_fixed", n.dt_fixed);
   v("numerics", "dt_collapse", n.dt_collapse);
   v("numerics", "reorder_every", n.reorder_every);
+  v("numerics", "neighbour_skin", n.neighbour_skin);
 
   auto& m = c.motion;
   v("motion", "law", m.law);
@@ -591,6 +592,8 @@ void validate_case(const Case& c) {
   require(n.dt_collapse > 0 && n.dt_collapse < 1, "numerics.dt_collapse", "> 0 and < 1",
           n.dt_collapse);
   require(n.reorder_every >= 1, "numerics.reorder_every", ">= 1", n.reorder_every);
+  require(n.neighbour_skin >= 0 && n.neighbour_skin <= 1, "numerics.neighbour_skin",
+          ">= 0 and <= 1", n.neighbour_skin);
 
   const auto& m = c.motion;
   require(m.A >= 0, "motion.A", ">= 0", m.A);

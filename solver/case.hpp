@@ -73,6 +73,11 @@ struct NumericsParams {
   double dt_fixed = 0;           // > 0: fixed time step (s), for convergence tests of the integrator
   double dt_collapse = 1e-3;     // divergence when dt < dt_collapse x initial dt
   int reorder_every = 10;        // steps between cell reorderings of the particle arrays
+  // Verlet skin of the neighbour lists, as a fraction of the support radius 2h: candidates
+  // within (1 + skin) 2h are searched again only when a particle has moved skin h (half the
+  // skin) or the arrays are reordered; each stage keeps those within 2h. The lists, and so
+  // the results, are the same bits for any skin; 0 searches at every stage.
+  double neighbour_skin = 0.1;
 };
 
 enum class MotionLawKind { DampedCosine, File, Coupled, None };

@@ -3,6 +3,7 @@
 // The gradient is returned as a scalar F(r) with grad_i W_ij = F(r) * r_ij, r_ij = r_i - r_j,
 // which needs no square root beyond the one for q.
 #pragma once
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -33,13 +34,21 @@ class WendlandC2 {
     return -5.0 * alpha_ * s * s * s * inv_h_ * inv_h_;
   }
 
+  /// F(r) without a branch (zero from r = 2h on), for the vectorised pair loops.
+  double F_masked(double r) const {
+    const double s = std::max(0.0, 1.0 - 0.5 * r * inv_h_);
+    return -5.0 * alpha_ * s * s * s * inv_h_ * inv_h_;
+  }
+
   /// dW/dr.
   double dWdr(double r) const { return F(r) * r; }
 
-  /// W(r) and F(r) together, for r < 2h (the caller guarantees it: neighbour lists do).
+  /// W(r) and F(r) together, both zero from r = 2h on. Branch-free (a max instead of a test),
+  /// so that the pair loops, whose lists also hold candidates a little beyond the support,
+  /// vectorise; within the support it gives the bits of W() and F().
   void W_and_F(double r, double& W, double& F) const {
     const double q = r * inv_h_;
-    const double s = 1.0 - 0.5 * q;
+    const double s = std::max(0.0, 1.0 - 0.5 * q);
     const double s3 = s * s * s;
     W = alpha_ * s3 * s * (2.0 * q + 1.0);
     F = -5.0 * alpha_ * s3 * inv_h_ * inv_h_;

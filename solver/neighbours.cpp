@@ -47,7 +47,7 @@ void NeighbourList::build(const CellGrid& grid, const double* x, const double* y
   count_.assign(nf, 0);
   fluid_count_.assign(nf, 0);
   for (;;) {
-    index_.resize(nf * capacity_);
+    index_.resize(nf * capacity_ + kReadPad);
     std::uint32_t overflow = 0;
 #pragma omp parallel for schedule(static) reduction(max : overflow)
     for (std::size_t i = 0; i < nf; ++i) {
@@ -85,14 +85,45 @@ void NeighbourList::build(const CellGrid& grid, const double* x, const double* y
           ghost_to[ncells++] = e;
         }
       }
+      const std::uint32_t nfl = k;
       fluid_count_[i] = std::min<std::uint32_t>(k, static_cast<std::uint32_t>(capacity_));
       for (int q = 0; q < ncells; ++q)
         for (std::uint32_t s = ghost_from[q]; s < ghost_to[q]; ++s) take(order[s]);
       count_[i] = k;
+      if (k <= capacity_) {  // each part in index order (else the list is built again)
+        std::sort(out, out + nfl);
+        std::sort(out + nfl, out + k);
+      }
       overflow = std::max(overflow, k);
     }
     if (overflow <= capacity_) return;
     capacity_ = static_cast<std::size_t>(overflow) + 16;
+  }
+}
+
+void NeighbourList::filter(const NeighbourList& cand, const double* x, const double* y,
+                           std::size_t nf, double radius) {
+  const double r2max = radius * radius;
+  capacity_ = cand.capacity_;  // a subset always fits
+  index_.resize(nf * capacity_ + kReadPad);
+  count_.resize(nf);
+  fluid_count_.resize(nf);
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < nf; ++i) {
+    const double xi = x[i], yi = y[i];
+    const std::uint32_t* in = cand.of(i);
+    std::uint32_t* out = index_.data() + i * capacity_;
+    const std::uint32_t nfl = cand.fluid_count(i), cnt = cand.count(i);
+    std::uint32_t k = 0;
+    for (std::uint32_t c = 0; c < cnt; ++c) {
+      if (c == nfl) fluid_count_[i] = k;
+      const std::uint32_t j = in[c];
+      const double rx = xi - x[j], ry = yi - y[j];
+      out[k] = j;  // kept only if within the radius (branch-free compaction)
+      k += rx * rx + ry * ry < r2max ? 1u : 0u;
+    }
+    if (nfl == cnt) fluid_count_[i] = k;
+    count_[i] = k;
   }
 }
 

@@ -30,15 +30,28 @@ class CellGrid {
 
 /// Fixed-capacity neighbour lists: the neighbours of fluid particle i are
 /// index[i * capacity .. i * capacity + count[i]): first its fluid neighbours (points below
-/// nf), fluid_count(i) of them, then its ghost neighbours, each part in cell order, so that
-/// the pair loops can treat the wall terms in the ghost part only. The capacity grows
-/// automatically when a particle has more neighbours.
+/// nf), fluid_count(i) of them, then its ghost neighbours, each part in increasing index, so
+/// that the pair loops can treat the wall terms in the ghost part only, and so that a list
+/// depends on the set of neighbours alone, not on the cells or on when it was built. The
+/// capacity grows automatically when a particle has more neighbours.
+///
+/// Verlet lists: build() with radius r + skin gives candidates; filter() of those candidates
+/// with radius r is then the list build() with radius r would give (the same indices in the
+/// same order) while no point has moved more than skin / 2 since the candidates were built.
 class NeighbourList {
  public:
+  /// of(i)[k] may be read (not used) for k < count(i) + kReadPad: the vectorised pair loops
+  /// load a full vector of indices and discard the lanes past count(i).
+  static constexpr std::size_t kReadPad = 16;
+
   /// Neighbours within `radius` of each of the first nf points among all n points
   /// (fluid first, then ghosts). Excludes i itself.
   void build(const CellGrid& grid, const double* x, const double* y, std::size_t nf,
              double radius);
+  /// The neighbours within `radius` among the candidates `cand` (a list of the same nf fluid
+  /// points built with a radius at least as large).
+  void filter(const NeighbourList& cand, const double* x, const double* y, std::size_t nf,
+              double radius);
   std::size_t capacity() const { return capacity_; }
   const std::uint32_t* of(std::size_t i) const { return index_.data() + i * capacity_; }
   std::uint32_t count(std::size_t i) const { return count_[i]; }

@@ -11,6 +11,28 @@
 
 namespace slosh {
 
+namespace {
+// The pair loops take the neighbours of a particle kLanes at a time, one lane per neighbour
+// (one AVX-512 vector of doubles, two AVX2 ones).
+constexpr std::uint32_t kLanes = 8;
+
+// Calls body(l, j) for the neighbours j = nb[k], k0 <= k < k1, kLanes at a time, lane
+// l = (k - k0) % kLanes, as one vectorised loop per kLanes (omp simd: the body must be
+// inlined and write its sums to lane l only). The lanes past k1 get j = self, the particle
+// itself, whose r_ii = 0 adds exactly zero to every pair sum.
+template <class Body>
+inline __attribute__((always_inline)) void lane_loop(const std::uint32_t* nb, std::uint32_t k0,
+                                                     std::uint32_t k1, std::uint32_t self,
+                                                     Body&& body) {
+  for (std::size_t k = k0; k < k1; k += kLanes) {
+    const std::uint32_t* __restrict nbk = nb + k;  // readable: NeighbourList::kReadPad
+    const std::size_t left = k1 - k;
+#pragma omp simd simdlen(8)
+    for (std::size_t l = 0; l < kLanes; ++l) body(l, l < left ? nbk[l] : self);
+  }
+}
+}  // namespace
+
 Physics Physics::from_case(const Case& c) {
   Physics ph;
   ph.domain = {c.tank.L, c.tank.D, c.tank.periodic};
@@ -44,6 +66,8 @@ Physics Physics::from_case(const Case& c) {
   const double no_surface = -std::numeric_limits<double>::infinity();
   ph.lambda_surface = c.tank.periodic ? no_surface : c.numerics.fs_lambda_surface;
   ph.lambda_layer = c.tank.periodic ? no_surface : c.numerics.fs_lambda_layer;
+  ph.skin = c.numerics.neighbour_skin * ph.l;
+  if (ph.l + ph.skin >= 0.5 * std::min(c.tank.L, c.tank.D)) ph.skin = 0.0;
   return ph;
 }
 
@@ -57,13 +81,28 @@ void Derivatives::resize(std::size_t n) {
 }
 
 Rhs::Rhs(const Physics& phys) : phys_(phys), kernel_(phys.h), W0_(kernel_.W(phys.dr)) {
-  const double pad = kernel_.support();
-  grid_.setup(-pad, -pad, phys.domain.L + pad, phys.domain.D + pad, kernel_.support());
+  // cells as large as the search radius 2h + skin, padded by the band of ghosts
+  const double pad = kernel_.support() + phys.skin;
+  grid_.setup(-pad, -pad, phys.domain.L + pad, phys.domain.D + pad, pad);
 }
 
 void Rhs::load_points(const double* x, const double* y, const double* u, const double* v,
                       const double* rho, const double* m, std::size_t nf) {
-  build_ghosts(x, y, nf, phys_.domain, kernel_.support(), phys_.no_slip, ghosts_);
+  // Verlet lists (neighbours.hpp): search again when a particle has moved half the skin
+  // since the last search; the ghosts, of the particles within 2h + skin of a wall, are kept
+  // with the candidates (their positions follow their sources below)
+  const double support = kernel_.support(), skin = phys_.skin;
+  bool search = skin <= 0.0 || !cand_valid_ || cand_x_.size() != nf;
+  if (!search) {
+    double d2 = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : d2)
+    for (std::size_t i = 0; i < nf; ++i) {
+      const double dx = x[i] - cand_x_[i], dy = y[i] - cand_y_[i];
+      d2 = std::max(d2, dx * dx + dy * dy);
+    }
+    search = d2 > 0.25 * skin * skin;
+  }
+  if (search) build_ghosts(x, y, nf, phys_.domain, support + skin, phys_.no_slip, ghosts_);
   const std::size_t n = nf + ghosts_.size();
   for (auto* a : {&px_, &py_, &pu_, &pv_, &puv_, &pvv_, &prho_, &pp_, &pV_, &pgx_, &pgy_,
                   &pnD_, &plam_, &pdux_, &pduy_, &pdp1_, &pgx1_, &pgy1_})
@@ -93,8 +132,19 @@ void Rhs::load_points(const double* x, const double* y, const double* u, const d
     }
   }
   set_densities(rho, m, nf);
-  grid_.build(px_.data(), py_.data(), n);
-  nbr_.build(grid_, px_.data(), py_.data(), nf, kernel_.support());
+  if (search) {
+    ++searches_;
+    grid_.build(px_.data(), py_.data(), n);
+    if (skin <= 0.0) {
+      nbr_.build(grid_, px_.data(), py_.data(), nf, support);
+      return;
+    }
+    cand_.build(grid_, px_.data(), py_.data(), nf, support + skin);
+    cand_x_.assign(x, x + nf);
+    cand_y_.assign(y, y + nf);
+    cand_valid_ = true;
+  }
+  nbr_.filter(cand_, px_.data(), py_.data(), nf, support);
 }
 
 // Density, pressure and volume of every point (fluid, then ghosts from their sources), and
@@ -166,56 +216,88 @@ void Rhs::pass_renormalisation(std::size_t nf) {
   const double inv_W0 = 1.0 / W0_;
   const double lam_min = phys_.lambda_renorm;
   const double inv_c02 = 1.0 / (phys_.c0 * phys_.c0);
+  const bool n4 = nexp == 4;
+  const double* __restrict px = px_.data();
+  const double* __restrict py = py_.data();
+  const double* __restrict pV = pV_.data();
+  const double* __restrict prho = prho_.data();
+  const double* __restrict pdp1 = pdp1_.data();
+  const double* __restrict pu = pu_.data();
+  const double* __restrict pv = pv_.data();
+  const double* __restrict puv = puv_.data();
+  const double* __restrict pvv = pvv_.data();
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < nf; ++i) {
     const double xi = px_[i], yi = py_[i], rhoi = prho_[i], ui = pu_[i], vi = pv_[i];
-    double Bxx = 0, Bxy = 0, Byy = 0, Grx = 0, Gry = 0;
-    double Guxx = 0, Guxy = 0, Guyx = 0, Guyy = 0, Sx = 0, Sy = 0;
-    double G1x = 0, G1y = 0;  // hydrostatic wall correction of the ghost densities, per unit phi
-    // one pair (i, j); fluid neighbours first, then ghosts (the hydrostatic correction)
-    const auto pair = [&](std::uint32_t j, auto ghost) __attribute__((always_inline)) {
-      constexpr bool kGhost = decltype(ghost)::value;
-      const double rx = xi - px_[j], ry = yi - py_[j];
-      const double r = std::sqrt(rx * rx + ry * ry);
-      double W, F;
-      kernel_.W_and_F(r, W, F);
-      const double FV = F * pV_[j];
-      const double fx = FV * rx, fy = FV * ry;  // grad_i W_ij V_j
-      Bxx -= rx * fx;  // r_ji (x) grad W V, r_ji = -r_ij
-      Bxy -= rx * fy;
-      Byy -= ry * fy;
-      const double drho = prho_[j] - rhoi;
-      Grx += drho * fx;
-      Gry += drho * fy;
-      if constexpr (kGhost) {
-        const double drho1 = pdp1_[j] * inv_c02;
-        G1x += drho1 * fx;
-        G1y += drho1 * fy;
-      }
-      const double du = (kGhost ? puv_[j] : pu_[j]) - ui, dv = (kGhost ? pvv_[j] : pv_[j]) - vi;
-      Guxx += du * fx;
-      Guxy += du * fy;
-      Guyx += dv * fx;
-      Guyy += dv * fy;
-      if (shifting) {
-        const double w = W * inv_W0;
-        double wn;
-        if (nexp == 4) {  // the default exponent, without the loop
-          const double w2 = w * w;
-          wn = w2 * w2;
-        } else {
-          wn = 1.0;
-          for (int e = 0; e < nexp; ++e) wn *= w;
-        }
-        const double fac = 1.0 + R * wn;
-        Sx += fac * fx;
-        Sy += fac * fy;
-      }
-    };
+    // the pairs k0 <= k < k1 of i; fluid neighbours first, then ghosts (the hydrostatic
+    // correction), kLanes at a time: each sum runs in kLanes lanes (lane l takes the pairs
+    // k0 + l + m kLanes), added in lane order at the end, so the order is fixed by the list
+    // alone and the thread count does not change the bits. The lanes past k1 take i itself,
+    // whose r_ii = 0 adds exactly zero to every sum.
     const std::uint32_t* nb = nbr_.of(i);
+    const std::uint32_t self = static_cast<std::uint32_t>(i);
+    // G1: the hydrostatic wall correction of the ghost densities, per unit phi
+    enum { bxx, bxy, byy, grx, gry, g1x, g1y, guxx, guxy, guyx, guyy, sx, sy, nacc };
+    alignas(64) double a[nacc][kLanes] = {};
+    const auto pairs = [&](std::uint32_t k0, std::uint32_t k1, auto ghost, auto pow4)
+                           __attribute__((always_inline)) {
+      constexpr bool kGhost = decltype(ghost)::value;
+      constexpr bool kPow4 = decltype(pow4)::value;
+      const double* __restrict vx = kGhost ? puv : pu;
+      const double* __restrict vy = kGhost ? pvv : pv;
+      lane_loop(nb, k0, k1, self, [&](std::size_t l, std::uint32_t j)
+                                      __attribute__((always_inline)) {
+          const double rx = xi - px[j], ry = yi - py[j];
+          const double r = std::sqrt(rx * rx + ry * ry);
+          double W, F;
+          kernel_.W_and_F(r, W, F);  // zero beyond the support
+          const double FV = F * pV[j];
+          const double fx = FV * rx, fy = FV * ry;  // grad_i W_ij V_j
+          a[bxx][l] -= rx * fx;  // r_ji (x) grad W V, r_ji = -r_ij
+          a[bxy][l] -= rx * fy;
+          a[byy][l] -= ry * fy;
+          const double drho = prho[j] - rhoi;
+          a[grx][l] += drho * fx;
+          a[gry][l] += drho * fy;
+          if constexpr (kGhost) {
+            const double drho1 = pdp1[j] * inv_c02;
+            a[g1x][l] += drho1 * fx;
+            a[g1y][l] += drho1 * fy;
+          }
+          const double du = vx[j] - ui, dv = vy[j] - vi;
+          a[guxx][l] += du * fx;
+          a[guxy][l] += du * fy;
+          a[guyx][l] += dv * fx;
+          a[guyy][l] += dv * fy;
+          // shifting weight 1 + R (W / W(dr))^n; n = 4 (the default) without the power loop
+          const double w = W * inv_W0;
+          double wn;
+          if constexpr (kPow4) {
+            const double w2 = w * w;
+            wn = w2 * w2;
+          } else {
+            wn = std::pow(w, nexp);
+          }
+          const double fac = 1.0 + R * wn;
+          a[sx][l] += fac * fx;
+          a[sy][l] += fac * fy;
+      });
+    };
     const std::uint32_t nfl = nbr_.fluid_count(i), cnt = nbr_.count(i);
-    for (std::uint32_t k = 0; k < nfl; ++k) pair(nb[k], std::false_type{});
-    for (std::uint32_t k = nfl; k < cnt; ++k) pair(nb[k], std::true_type{});
+    if (n4) {
+      pairs(0, nfl, std::false_type{}, std::true_type{});
+      pairs(nfl, cnt, std::true_type{}, std::true_type{});
+    } else {
+      pairs(0, nfl, std::false_type{}, std::false_type{});
+      pairs(nfl, cnt, std::true_type{}, std::false_type{});
+    }
+    double t[nacc] = {};  // the lanes of every sum, over both parts, added in lane order
+    for (int q = 0; q < nacc; ++q)
+      for (std::uint32_t l = 0; l < kLanes; ++l) t[q] += a[q][l];
+    const double Bxx = t[bxx], Bxy = t[bxy], Byy = t[byy], Grx = t[grx], Gry = t[gry];
+    const double G1x = t[g1x], G1y = t[g1y];
+    const double Guxx = t[guxx], Guxy = t[guxy], Guyx = t[guyx], Guyy = t[guyy];
+    const double Sx = shifting ? t[sx] : 0.0, Sy = shifting ? t[sy] : 0.0;
     // lambda = smallest eigenvalue of the symmetric B
     const double tr2 = 0.5 * (Bxx + Byy);
     const double dif = 0.5 * (Bxx - Byy);
@@ -350,6 +432,11 @@ void Rhs::pass_shifting(std::size_t nf) {
 // thread count, and no per-particle array is needed for them (13 doubles per particle less).
 namespace {
 constexpr std::size_t kSumBlock = 64;
+// the per-pair sums of pass_main (sfx, sfy: sum grad W V_j; the tensile control is 2 p_i times it)
+enum MainSum : int {
+  dc_s, ds_s, dd_s, rate_s, apx, apy, asx, asy, avx, avy, atx, aty, sfx, sfy,
+  ahx, ahy, ds1_s, dd1_s, ayw, pcw, nacc
+};
 enum Total : std::size_t {
   kPV, kPVt, kPd, kPs, kPtic, kPpc, kPpcw, kFy, kMv, kPh1, kPd1, kPs1, kFy1, kTotals
 };
@@ -362,6 +449,7 @@ inline __attribute__((always_inline)) bool Rhs::pair_geometry(double xi, double 
   q.ry = yi - py_[j];
   q.r2 = q.rx * q.rx + q.ry * q.ry;
   if (q.r2 <= 1e-24 * phys_.h * phys_.h) return false;  // coincident: grad W = 0
+  q.inv_r2 = 1.0 / q.r2;
   q.F = kernel_.F(std::sqrt(q.r2));
   q.fx = q.F * q.rx;
   q.fy = q.F * q.ry;
@@ -377,13 +465,34 @@ StageTotals Rhs::pass_main(const double* m, std::size_t nf, Derivatives& d) {
   const double rho0 = phys_.rho0, mu = phys_.mu, g = phys_.g;
   const double K = 8.0;  // 2 (n + 2), n = 2
   const double Cs2 = std::pow(phys_.C_S * phys_.l, 2);
-  const double Cd2 = std::pow(phys_.C_delta * phys_.l, 2);
   const bool visc = phys_.viscosity, turb = phys_.turbulence, diff = phys_.diffusion;
-  const bool shift = phys_.shifting, udiv = phys_.u_div_du;
+  const bool shift = phys_.shifting;
+  const double Cd2 = diff ? std::pow(phys_.C_delta * phys_.l, 2) : 0.0;
   const bool tic = phys_.tensile_control;
-  const bool hyd = phys_.wall_hydrostatic;
   const double inv_c02 = 1.0 / (phys_.c0 * phys_.c0);
   const double mu_lam = visc ? mu : 0.0;
+  // the switches as coefficients of the vectorised pair loop
+  const double K_mu = K * mu_lam;
+  const double K_rho_Cs2 = turb ? K * rho0 * Cs2 : 0.0;
+  const double udiv = shift && phys_.u_div_du ? 1.0 : 0.0;
+  const double coincident2 = 1e-24 * phys_.h * phys_.h;  // as pair_geometry
+  const double* __restrict px = px_.data();
+  const double* __restrict py = py_.data();
+  const double* __restrict pu = pu_.data();
+  const double* __restrict pv = pv_.data();
+  const double* __restrict puv = puv_.data();
+  const double* __restrict pvv = pvv_.data();
+  const double* __restrict prho = prho_.data();
+  const double* __restrict pp = pp_.data();
+  const double* __restrict pV = pV_.data();
+  const double* __restrict pgx = pgx_.data();
+  const double* __restrict pgy = pgy_.data();
+  const double* __restrict pgx1 = pgx1_.data();
+  const double* __restrict pgy1 = pgy1_.data();
+  const double* __restrict pnD = pnD_.data();
+  const double* __restrict pdux = pdux_.data();
+  const double* __restrict pduy = pduy_.data();
+  const double* __restrict pdp1 = pdp1_.data();
   double max_speed = 0, max_nuT = 0, max_rate = 0;
 #pragma omp parallel for schedule(static) reduction(max : max_speed, max_nuT, max_rate)
   for (std::size_t b = 0; b < nblocks; ++b) {
@@ -402,91 +511,117 @@ StageTotals Rhs::pass_main(const double* m, std::size_t nf, Derivatives& d) {
       const double nDi = pnD_[i];
       double drho_c = 0, drho_s = 0, drho_d = 0;
       double diff_rate = 0;  // sum delta_ij (-F) V_j: the diagonal of the delta-term operator
-      terms::Vec ap, as, av, at, atic;
+      const double pi_rho = pi / rhoi;
+      terms::Vec ap, as, av, at, atic, sum_f;
       double ay_wall = 0, pc_wall = 0;
       // hydrostatic wall correction, per unit phi: pressure force, wall force, drho/dt parts
       terms::Vec ah;
       double ay_wall1 = 0, drho_s1 = 0, drho_d1 = 0;
-      // one pair (i, j); the wall terms only where j is a ghost (the neighbour list holds the
-      // fluid neighbours first, then the ghosts)
-      const auto pair = [&](std::uint32_t j, auto ghost) __attribute__((always_inline)) {
-        constexpr bool kGhost = decltype(ghost)::value;
-        terms::Pair q;
-        if (!pair_geometry(xi, yi, j, q)) return;
-        const double ujx = pu_[j], ujy = pv_[j];
-        const double dc = terms::continuity(q, rhoi, ujx - ui, ujy - vi);
-        drho_c += dc;
-        const terms::Vec fp = terms::pressure(q, pi, pp_[j]);
-        ap.x += fp.x;
-        ap.y += fp.y;
-        terms::Vec fs{}, fv{}, ft{}, fc{};
-        if (tic_i) {
-          fc = terms::tensile_control(q, pi);
-          atic.x += fc.x;
-          atic.y += fc.y;
-        }
-        // ghost pressure correction per unit phi (none for fluid neighbours)
-        const double dp1 = kGhost ? pdp1_[j] : 0.0;
-        if (kGhost && dp1 != 0.0) {
-          // its pressure force: -(phi dp_g) grad_i W_ig V_g
-          const terms::Vec fh = terms::pressure(q, 0.0, dp1);
-          ah.x += fh.x;
-          ah.y += fh.y;
-          ay_wall1 += fh.y;
-          // the ghost density rho_s + phi dp_g / c0^2 in rho_j du_j (linear in rho_j)
-          if (shift)
-            drho_s1 +=
-                terms::continuity_shift(q, 0.0, dp1 * inv_c02, 0.0, 0.0, pdux_[j], pduy_[j]);
-        }
-        if (shift) {
-          drho_s += terms::continuity_shift(q, rhoi, prho_[j], duxi, duyi, pdux_[j], pduy_[j]);
-          fs = terms::momentum_shift(q, rho0, udiv, ui, vi, ujx, ujy, duxi, duyi, pdux_[j],
-                                     pduy_[j]);
-          as.x += fs.x;
-          as.y += fs.y;
-        }
-        // both LES coefficients are a constant times the harmonic mean of ||D||:
-        // hm(c a, c b) = c hm(a, b), so one mean serves eq. 3 and eq. 4
-        const double hmD = (diff || turb) ? terms::harmonic_mean(nDi, pnD_[j]) : 0.0;
-        if (diff) {
-          const double dij = Cd2 * hmD;
-          diff_rate -= dij * q.F * q.Vj;
-          drho_d += terms::density_diffusion(q, dij, rhoi, prho_[j], gxi, gyi, pgx_[j], pgy_[j]);
-          // psi_ji is linear in (rho_j - rho_i) and the gradients: the correction's part, for
-          // fluid neighbours too (their correction gradients pgx1_, pgy1_ are not zero near a wall)
-          if (hyd)
-            drho_d1 += terms::density_diffusion(q, dij, 0.0, dp1 * inv_c02, gx1i, gy1i, pgx1_[j],
-                                                pgy1_[j]);
-        }
-        if (visc || turb) {
-          // eq. 4 is linear in the viscosity: the pair's pi_ij grad W V_j once, then scaled
-          // (a ghost's velocity for viscosity is the no-slip or free-slip one)
-          const double uvj = kGhost ? puv_[j] : ujx, vvj = kGhost ? pvv_[j] : ujy;
-          const terms::Vec unit = terms::viscous(q, 1.0, ui - uvj, vi - vvj);
-          if (visc) {
-            fv = {K * mu_lam * unit.x, K * mu_lam * unit.y};
-            av.x += fv.x;
-            av.y += fv.y;
-          }
-          if (turb) {
-            const double K_muT = K * rho0 * Cs2 * hmD;  // K mu^T_ij
-            ft = {K_muT * unit.x, K_muT * unit.y};
-            at.x += ft.x;
-            at.y += ft.y;
-          }
-        }
-        if constexpr (kGhost) {  // the wall acts on i
-          // TIC is left out: it is a correction 2 p_i sum_j grad W V_j of i's own pressure, whose
-          // split between fluid and ghost neighbours is arbitrary (near the floor the two parts
-          // are +-260 N/m while their sum is 0.4 N/m; measured at N = 10, t/T = 0.3)
-          ay_wall += fp.y + fs.y + fv.y + ft.y;
-          pc_wall += ui * fp.x + vi * fp.y + pi / rhoi * dc;
-        }
-      };
+      // the pairs k0 <= k < k1 of i; the wall terms only where j is a ghost (the neighbour list
+      // holds the fluid neighbours first, then the ghosts). One vectorised loop (omp simd: each
+      // sum runs lane by lane in an order fixed by the list alone). Every term carries grad W,
+      // so a candidate beyond the support, or a coincident point (F = 0 there, as grad W),
+      // adds exactly zero. Switched-off terms are computed with zero coefficients (their
+      // inputs are zero: du = 0 without shifting, dp_g = 0 without the hydrostatic correction).
       const std::uint32_t* nb = nbr_.of(i);
+      const std::uint32_t self = static_cast<std::uint32_t>(i);
+      // the lambda copies what it uses (no reference captures), so that every load in its loop
+      // is a gather from a known base
+      const auto pairs = [=, this](std::uint32_t k0, std::uint32_t k1, auto ghost,
+                                   double (*__restrict a)[kLanes]) __attribute__((always_inline)) {
+        constexpr bool kGhost = decltype(ghost)::value;
+        // the arrays as locals of this loop (not captures), so that their loads are gathers
+        const double *__restrict x = px, *__restrict y = py, *__restrict u = pu, *__restrict v = pv;
+        const double *__restrict rho = prho, *__restrict p = pp, *__restrict V = pV;
+        const double *__restrict gx = pgx, *__restrict gy = pgy, *__restrict nD = pnD;
+        const double *__restrict gx1 = pgx1, *__restrict gy1 = pgy1, *__restrict dp = pdp1;
+        const double *__restrict dux = pdux, *__restrict duy = pduy;
+        const WendlandC2 ker = kernel_;
+        const double* __restrict vxv = kGhost ? puv : pu;  // a ghost's velocity for viscosity
+        const double* __restrict vyv = kGhost ? pvv : pv;
+        lane_loop(nb, k0, k1, self, [=](std::size_t l, std::uint32_t j)
+                                        __attribute__((always_inline)) {
+          terms::Pair q;
+          q.rx = xi - x[j];
+          q.ry = yi - y[j];
+          q.r2 = q.rx * q.rx + q.ry * q.ry;
+          const bool apart = q.r2 > coincident2;
+          q.inv_r2 = 1.0 / (apart ? q.r2 : 1.0);
+          const double F = ker.F_masked(std::sqrt(q.r2));  // unconditional: no masked load
+          q.F = apart ? F : 0.0;
+          q.fx = q.F * q.rx;
+          q.fy = q.F * q.ry;
+          q.Vj = V[j];
+          const double ujx = u[j], ujy = v[j];
+          const double duxj = dux[j], duyj = duy[j];
+          const double dc = terms::continuity(q, rhoi, ujx - ui, ujy - vi);
+          a[dc_s][l] += dc;
+          const terms::Vec fp = terms::pressure(q, pi, p[j]);
+          a[apx][l] += fp.x;
+          a[apy][l] += fp.y;
+          a[sfx][l] += q.Vj * q.fx;
+          a[sfy][l] += q.Vj * q.fy;
+          // ghost pressure correction per unit phi (none for fluid neighbours)
+          const double dp1 = kGhost ? dp[j] : 0.0;
+          if constexpr (kGhost) {
+            // its pressure force: -(phi dp_g) grad_i W_ig V_g
+            const terms::Vec fh = terms::pressure(q, 0.0, dp1);
+            a[ahx][l] += fh.x;
+            a[ahy][l] += fh.y;
+            // the ghost density rho_s + phi dp_g / c0^2 in rho_j du_j (linear in rho_j)
+            a[ds1_s][l] += terms::continuity_shift(q, 0.0, dp1 * inv_c02, 0.0, 0.0, duxj, duyj);
+          }
+          a[ds_s][l] += terms::continuity_shift(q, rhoi, rho[j], duxi, duyi, duxj, duyj);
+          const terms::Vec fs =
+              terms::momentum_shift(q, rho0, udiv, ui, vi, ujx, ujy, duxi, duyi, duxj, duyj);
+          a[asx][l] += fs.x;
+          a[asy][l] += fs.y;
+          // both LES coefficients are a constant times the harmonic mean of ||D||:
+          // hm(c a, c b) = c hm(a, b), so one mean serves eq. 3 and eq. 4
+          const double hmD = terms::harmonic_mean(nDi, nD[j]);
+          const double dij = Cd2 * hmD;
+          a[rate_s][l] -= dij * q.F * q.Vj;
+          a[dd_s][l] += terms::density_diffusion(q, dij, rhoi, rho[j], gxi, gyi, gx[j], gy[j]);
+          // psi_ji is linear in (rho_j - rho_i) and the gradients: the correction's part, for
+          // fluid neighbours too (their correction gradients pgx1_, pgy1_ are not zero near a
+          // wall)
+          a[dd1_s][l] += terms::density_diffusion(q, dij, 0.0, dp1 * inv_c02, gx1i, gy1i, gx1[j],
+                                            gy1[j]);
+          // eq. 4 is linear in the viscosity: the pair's pi_ij grad W V_j once, then scaled
+          const terms::Vec unit = terms::viscous(q, 1.0, ui - vxv[j], vi - vyv[j]);
+          const double fvx = K_mu * unit.x, fvy = K_mu * unit.y;
+          a[avx][l] += fvx;
+          a[avy][l] += fvy;
+          const double K_muT = K_rho_Cs2 * hmD;  // K mu^T_ij
+          const double ftx = K_muT * unit.x, fty = K_muT * unit.y;
+          a[atx][l] += ftx;
+          a[aty][l] += fty;
+          if constexpr (kGhost) {  // the wall acts on i
+            // TIC is left out: it is a correction 2 p_i sum_j grad W V_j of i's own pressure,
+            // whose split between fluid and ghost neighbours is arbitrary (near the floor the
+            // two parts are +-260 N/m while their sum is 0.4 N/m; measured at N = 10, t/T = 0.3)
+            a[ayw][l] += fp.y + fs.y + fvy + fty;
+            a[pcw][l] += ui * fp.x + vi * fp.y + pi_rho * dc;
+          }
+        });
+      };
+      // the lanes of every sum, over both parts of the list, then added in lane order
+      alignas(64) double a[nacc][kLanes] = {};
       const std::uint32_t nfl = nbr_.fluid_count(i), cnt = nbr_.count(i);
-      for (std::uint32_t k = 0; k < nfl; ++k) pair(nb[k], std::false_type{});
-      for (std::uint32_t k = nfl; k < cnt; ++k) pair(nb[k], std::true_type{});
+      pairs(0, nfl, std::false_type{}, a);
+      pairs(nfl, cnt, std::true_type{}, a);
+      double t[nacc] = {};
+      for (int q = 0; q < nacc; ++q)
+        for (std::size_t l = 0; l < kLanes; ++l) t[q] += a[q][l];
+      {
+        drho_c += t[dc_s], drho_s += t[ds_s], drho_d += t[dd_s], diff_rate += t[rate_s];
+        ap.x += t[apx], ap.y += t[apy], as.x += t[asx], as.y += t[asy];
+        av.x += t[avx], av.y += t[avy], at.x += t[atx], at.y += t[aty];
+        sum_f.x += t[sfx], sum_f.y += t[sfy];
+        ah.x += t[ahx], ah.y += t[ahy], drho_s1 += t[ds1_s], drho_d1 += t[dd1_s];
+        ay_wall1 += t[ahy], ay_wall += t[ayw], pc_wall += t[pcw];
+      }
+      if (tic_i) atic = {2.0 * pi * sum_f.x, 2.0 * pi * sum_f.y};
       const double inv_rho = 1.0 / rhoi;
       const double mi = m[i];
       const double Vi = mi * inv_rho;

@@ -48,6 +48,9 @@ struct Physics {
   /// Below this smallest eigenvalue of B the renormalisation is not applied (L = I):
   /// particles with almost no neighbours on one side (spray) have a near-singular B.
   double lambda_renorm;
+  /// Verlet skin of the neighbour lists (m): numerics.neighbour_skin x 2h, or 0 where the
+  /// band of ghosts 2h + skin would reach half the box (ghosts.hpp: one image per wall).
+  double skin = 0.0;
   static Physics from_case(const Case& c);
 };
 
@@ -164,6 +167,11 @@ class Rhs {
   /// 0 interior, 1 surface layer, 2 free surface (by lambda).
   std::vector<std::int8_t> free_surface_flags(std::size_t nf) const;
   const NeighbourList& neighbours() const { return nbr_; }
+  /// Forget the Verlet candidates (the particle arrays were permuted or replaced): the next
+  /// evaluation searches the neighbours again. Results do not change, only the cost.
+  void invalidate_neighbours() { cand_valid_ = false; }
+  /// Neighbour searches (cell list and candidate lists) so far.
+  std::size_t neighbour_searches() const { return searches_; }
   const GhostSet& ghosts() const { return ghosts_; }
   std::size_t ghost_count() const { return ghosts_.size(); }
   /// Points (fluid then ghosts) of the last evaluation.
@@ -203,6 +211,12 @@ class Rhs {
   GhostSet ghosts_;
   CellGrid grid_;
   NeighbourList nbr_;
+  // Verlet candidates within 2h + skin, the fluid positions they were searched at, and
+  // whether they are valid
+  NeighbourList cand_;
+  std::vector<double> cand_x_, cand_y_;
+  bool cand_valid_ = false;
+  std::size_t searches_ = 0;
   // points: fluid [0, nf), ghosts [nf, n)
   std::vector<double> px_, py_, pu_, pv_, puv_, pvv_, prho_, pp_, pV_;
   std::vector<double> pgx_, pgy_, pnD_, plam_, pdux_, pduy_;

@@ -188,6 +188,7 @@ void Simulation::reorder() {
   grid.setup(-pad, -pad, phys_.domain.L + pad, phys_.domain.D + pad, rhs_->kernel().support());
   grid.build(p_.x.data(), p_.y.data(), nf);
   p_.permute(grid.order());
+  rhs_->invalidate_neighbours();
 }
 
 // A particle that ends a step slightly beyond a wall is reflected specularly (position
@@ -901,6 +902,7 @@ void Simulation::load_state(ByteReader& r) {
       throw std::runtime_error("its particle masses are not this case's");
   }
   p_ = std::move(q);
+  rhs_->invalidate_neighbours();
 }
 
 }  // namespace slosh

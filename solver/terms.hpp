@@ -13,6 +13,7 @@ namespace slosh::terms {
 struct Pair {
   double rx, ry;  // r_ij
   double r2;      // |r_ij|^2
+  double inv_r2;  // 1 / |r_ij|^2, zero for coincident points (whose F is zero too)
   double F;       // grad_i W_ij = F r_ij
   double fx, fy;  // grad_i W_ij
   double Vj;      // volume of j
@@ -71,36 +72,37 @@ inline double shift_divergence(const Pair& q, double dux_i, double duy_i, double
 
 // ALE momentum term (eq. 2, line 4), times rho_i:
 //   rho0 (u_j (du_j . grad W) + u_i (du_i . grad W)) V_j,
-// and, when `u_div_du`, the term -rho0 u_i (du_ji . grad W) V_j of the quasi-Lagrangian
+// and, times `u_div_du` (1 or 0: a factor rather than a branch, for the vectorised loop), the term -rho0 u_i (du_ji . grad W) V_j of the quasi-Lagrangian
 // scheme (Antuono et al. 2021; Sun et al. 2019) that makes the ALE convection vanish for a
 // uniform velocity field.
-inline Vec momentum_shift(const Pair& q, double rho0, bool u_div_du, double ux_i, double uy_i,
+inline Vec momentum_shift(const Pair& q, double rho0, double u_div_du, double ux_i, double uy_i,
                           double ux_j, double uy_j, double dux_i, double duy_i, double dux_j,
                           double duy_j) {
   const double sj = dux_j * q.fx + duy_j * q.fy;
   const double si = dux_i * q.fx + duy_i * q.fy;
   double ax = ux_j * sj + ux_i * si;
   double ay = uy_j * sj + uy_i * si;
-  if (u_div_du) {
-    const double div = shift_divergence(q, dux_i, duy_i, dux_j, duy_j);
-    ax -= ux_i * div;
-    ay -= uy_i * div;
-  }
+  const double div = u_div_du * shift_divergence(q, dux_i, duy_i, dux_j, duy_j);
+  ax -= ux_i * div;
+  ay -= uy_i * div;
   return {rho0 * ax * q.Vj, rho0 * ay * q.Vj};
 }
 
 // Viscous force (eq. 4), times rho_i: K mu_eff pi_ij grad_i W_ij V_j,
 //   pi_ij = u_ij . r_ij / |r_ij|^2, K = 2 (n + 2) = 8 in 2D.
 inline Vec viscous(const Pair& q, double K_mu, double u_ijx, double u_ijy) {
-  const double pi_ij = (u_ijx * q.rx + u_ijy * q.ry) / q.r2;
+  const double pi_ij = (u_ijx * q.rx + u_ijy * q.ry) * q.inv_r2;
   const double s = K_mu * pi_ij * q.Vj;
   return {s * q.fx, s * q.fy};
 }
 
 // Harmonic mean 2 a b / (a + b); zero when a + b is zero (MODEL.md section 3).
+// Written with selects only (no division by zero even in a lane that is discarded), so that
+// the pair loops vectorise.
 inline double harmonic_mean(double a, double b) {
   const double s = a + b;
-  return s > 0.0 ? 2.0 * a * b / s : 0.0;
+  const double safe = s > 0.0 ? s : 1.0;
+  return s > 0.0 ? 2.0 * a * b / safe : 0.0;
 }
 
 }  // namespace slosh::terms

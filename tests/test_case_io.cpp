@@ -159,7 +159,7 @@ TEST(CaseJson, LayoutAndEnumsAsStrings) {
   // Every field of case.hpp is written: count them per group.
   EXPECT_EQ(j["tank"].size(), 8u);
   EXPECT_EQ(j["fluid"].size(), 6u);
-  EXPECT_EQ(j["numerics"].size(), 31u);
+  EXPECT_EQ(j["numerics"].size(), 32u);
   EXPECT_EQ(j["motion"].size(), 12u);
   EXPECT_EQ(j["time"].size(), 2u);
   EXPECT_EQ(j["ensemble"].size(), 4u);
@@ -335,6 +335,10 @@ TEST(CaseErrors, OtherRanges) {
                      {"numerics.implicit_restart"});
   expect_input_error([] { from_text(R"({"numerics":{"error_per_period":-1e-4}})"); },
                      {"numerics.error_per_period"});
+  expect_input_error([] { from_text(R"({"numerics":{"neighbour_skin":-0.1}})"); },
+                     {"numerics.neighbour_skin", ">= 0"});
+  expect_input_error([] { from_text(R"({"numerics":{"neighbour_skin":1.5}})"); },
+                     {"numerics.neighbour_skin"});
   expect_input_error([] { from_text(R"({"tank":{"meniscus_angle_deg":90}})"); },
                      {"tank.meniscus_angle_deg"});
   expect_input_error([] { from_text(R"({"tank":{"vortex_U":1}})"); },

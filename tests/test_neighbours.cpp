@@ -1,5 +1,6 @@
 // Tests of solver/neighbours.hpp: the cell-linked list and the per-particle neighbour lists
-// against a brute-force search.
+// against a brute-force search, and the Verlet lists (candidates within 2h + skin, filtered
+// at every stage) against a search at every stage.
 #include <gtest/gtest.h>
 
 #include <omp.h>
@@ -11,7 +12,10 @@
 #include <set>
 #include <vector>
 
+#include "case_io.hpp"
 #include "neighbours.hpp"
+#include "simulation.hpp"
+#include "thread_check.hpp"
 
 namespace slosh {
 namespace {
@@ -61,7 +65,7 @@ std::set<std::uint32_t> brute_force(const Points& p, std::size_t i, double radiu
 // Checks that the lists of the first nf points equal the brute-force sets (no duplicates),
 // and returns the total number of pairs.
 std::size_t expect_matches_brute_force(const Points& p, std::size_t nf, double radius,
-                                       const CellGrid& grid, const NeighbourList& nl) {
+                                       const CellGrid&, const NeighbourList& nl) {
   std::size_t total = 0;
   for (std::size_t i = 0; i < nf; ++i) {
     const auto expected = brute_force(p, i, radius);
@@ -70,14 +74,10 @@ std::size_t expect_matches_brute_force(const Points& p, std::size_t nf, double r
     EXPECT_EQ(got_set.size(), got.size()) << "duplicate neighbours of " << i;
     EXPECT_EQ(got_set, expected) << "particle " << i << " at (" << p.x[i] << ", " << p.y[i] << ")";
     EXPECT_LE(nl.count(i), nl.capacity());
-    // cell order within each of the two parts (fluid neighbours, then ghosts): the cell index
-    // of successive neighbours does not decrease, and within a cell the points come in index
-    // order (the sort is stable)
+    // index order within each of the two parts (fluid neighbours, then ghosts)
     for (std::size_t k = 1; k < got.size(); ++k) {
       if (k == nl.fluid_count(i)) continue;  // first ghost: a new part starts
-      const int c0 = grid.cell_of(p.x[got[k - 1]], p.y[got[k - 1]]);
-      const int c1 = grid.cell_of(p.x[got[k]], p.y[got[k]]);
-      EXPECT_TRUE(c0 < c1 || (c0 == c1 && got[k - 1] < got[k])) << "order of list " << i;
+      EXPECT_LT(got[k - 1], got[k]) << "order of list " << i;
     }
     total += expected.size();
   }
@@ -291,6 +291,90 @@ TEST(NeighboursList, DeterministicAcrossBuildsAndThreadCounts) {
     ASSERT_EQ(nl.count(i), a[i].size());
     EXPECT_TRUE(std::equal(a[i].begin(), a[i].end(), nl.of(i))) << "list " << i;
   }
+}
+
+// The list of a particle holds its fluid neighbours, then its ghosts, each part in increasing
+// index, whatever the cells: the order a list has is a function of the neighbour set alone.
+TEST(NeighbourList, EachPartIsInIncreasingIndex) {
+  const Geometry g;
+  const Points p = random_points(g, 3000, 11);
+  const std::size_t nf = 2000;  // the last 1000 points play the ghosts
+  CellGrid grid = g.grid();
+  grid.build(p.x.data(), p.y.data(), p.size());
+  NeighbourList nl;
+  nl.build(grid, p.x.data(), p.y.data(), nf, g.radius());
+  std::size_t with_both = 0;
+  for (std::size_t i = 0; i < nf; ++i) {
+    const std::uint32_t* l = nl.of(i);
+    const std::uint32_t nfl = nl.fluid_count(i), cnt = nl.count(i);
+    EXPECT_TRUE(std::is_sorted(l, l + nfl)) << "fluid part of " << i;
+    EXPECT_TRUE(std::is_sorted(l + nfl, l + cnt)) << "ghost part of " << i;
+    for (std::uint32_t k = 0; k < cnt; ++k) EXPECT_EQ(l[k] < nf, k < nfl) << i;
+    if (nfl > 0 && cnt > nfl) ++with_both;
+  }
+  EXPECT_GT(with_both, 100u);  // the test sees both parts
+}
+
+// Candidates within r + skin, filtered with r after every point moved by less than skin / 2,
+// are the list a search with r at the new positions gives: the same indices in the same order.
+TEST(NeighbourList, FilteredCandidatesEqualASearchAtTheNewPositions) {
+  const Geometry g;
+  const double skin = 0.2 * g.radius();
+  Points p = random_points(g, 4000, 5);
+  const std::size_t nf = 3000;
+  CellGrid wide;
+  wide.setup(-g.radius() - skin, -g.radius() - skin, g.L + g.radius() + skin,
+             g.D + g.radius() + skin, g.radius() + skin);
+  wide.build(p.x.data(), p.y.data(), p.size());
+  NeighbourList cand;
+  cand.build(wide, p.x.data(), p.y.data(), nf, g.radius() + skin);
+  std::mt19937_64 gen(9);
+  std::size_t changed = 0;
+  for (int round = 0; round < 3; ++round) {
+    NeighbourList before;
+    CellGrid grid = g.grid();
+    grid.build(p.x.data(), p.y.data(), p.size());
+    before.build(grid, p.x.data(), p.y.data(), nf, g.radius());
+    // move every point by up to 0.49 skin / 2 in total over the rounds (kept under skin / 2)
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const double a = uniform(gen, 0.0, 2.0 * std::acos(-1.0));
+      const double d = uniform(gen, 0.0, 0.49 * skin / 2 / 3);
+      p.x[i] += d * std::cos(a);
+      p.y[i] += d * std::sin(a);
+    }
+    grid.build(p.x.data(), p.y.data(), p.size());
+    NeighbourList direct, filtered;
+    direct.build(grid, p.x.data(), p.y.data(), nf, g.radius());
+    filtered.filter(cand, p.x.data(), p.y.data(), nf, g.radius());
+    for (std::size_t i = 0; i < nf; ++i) {
+      ASSERT_EQ(filtered.count(i), direct.count(i)) << "round " << round << ", point " << i;
+      ASSERT_EQ(filtered.fluid_count(i), direct.fluid_count(i)) << i;
+      EXPECT_TRUE(std::equal(direct.of(i), direct.of(i) + direct.count(i), filtered.of(i))) << i;
+      if (direct.count(i) != before.count(i)) ++changed;
+    }
+  }
+  EXPECT_GT(changed, 50u);  // the motion changed some lists: the test can fail
+}
+
+// The forced water case through its release and first impacts, with reorderings every 10
+// steps: the Verlet lists give the bits of a search at every stage (neighbour_skin = 0), and
+// they search far less often.
+TEST(VerletSkin, RunsGiveTheBitsOfASearchAtEveryStage) {
+  Case c = builtin_case("water-forced");
+  c.numerics.N = 10;
+  c.time.periods = 0.7;
+  Case every = c;
+  every.numerics.neighbour_skin = 0.0;
+  Case wide = c;
+  wide.numerics.neighbour_skin = 0.3;
+  c.numerics.neighbour_skin = 0.1;
+  Simulation a(every, 3), b(c, 3), w(wide, 3);
+  const RunResult ra = a.run(), rb = b.run(), rw = w.run();
+  expect_same_series_bits(ra, rb);
+  expect_same_series_bits(ra, rw);
+  EXPECT_GE(a.rhs().neighbour_searches(), static_cast<std::size_t>(4 * ra.steps));
+  EXPECT_LT(b.rhs().neighbour_searches(), a.rhs().neighbour_searches() / 5);
+  EXPECT_LE(w.rhs().neighbour_searches(), b.rhs().neighbour_searches());
 }
 
 }  // namespace

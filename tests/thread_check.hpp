@@ -1,5 +1,5 @@
-// Shared by the RK4 and IMEX thread tests: a case run with 1 and with 2 OpenMP threads gives
-// the same series, bit for bit.
+// Shared by the RK4 and IMEX thread tests and the neighbour-skin test: two runs of a case
+// (1 and 2 OpenMP threads; two Verlet skins) give the same series, bit for bit.
 #pragma once
 #include <gtest/gtest.h>
 #include <omp.h>
@@ -11,16 +11,8 @@
 
 namespace slosh {
 
-inline void expect_same_bits_on_one_and_two_threads(const Case& c, std::uint64_t seed) {
-  const int saved = omp_get_max_threads();
-  auto run_with = [&](int threads) {
-    omp_set_num_threads(threads);
-    Simulation sim(c, seed);
-    return sim.run();
-  };
-  const RunResult r1 = run_with(1);
-  const RunResult r2 = run_with(2);
-  omp_set_num_threads(saved);
+// Two runs gave the same status, steps and series, bit for bit.
+inline void expect_same_series_bits(const RunResult& r1, const RunResult& r2) {
   ASSERT_EQ(r1.status, RunStatus::Ok) << r1.message;
   ASSERT_EQ(r2.status, RunStatus::Ok) << r2.message;
   EXPECT_EQ(r1.steps, r2.steps);
@@ -37,6 +29,19 @@ inline void expect_same_bits_on_one_and_two_threads(const Case& c, std::uint64_t
       }
   }
   EXPECT_EQ(differing, 0);
+}
+
+inline void expect_same_bits_on_one_and_two_threads(const Case& c, std::uint64_t seed) {
+  const int saved = omp_get_max_threads();
+  auto run_with = [&](int threads) {
+    omp_set_num_threads(threads);
+    Simulation sim(c, seed);
+    return sim.run();
+  };
+  const RunResult r1 = run_with(1);
+  const RunResult r2 = run_with(2);
+  omp_set_num_threads(saved);
+  expect_same_series_bits(r1, r2);
 }
 
 }  // namespace slosh
