@@ -30,10 +30,12 @@ inline double continuity(const Pair& q, double rho_i, double u_jix, double u_jiy
 
 // Continuity, ALE terms of the shifting velocity (eq. 2, lines 1-2):
 //   [-rho_i du_ji + (rho_j du_j + rho_i du_i)] . grad_i W_ij V_j.
+// Evaluated as (rho_j - rho_i) du_j + 2 rho_i du_i (the same sum, fewer operations per pair).
 inline double continuity_shift(const Pair& q, double rho_i, double rho_j, double dux_i,
                                double duy_i, double dux_j, double duy_j) {
-  const double ax = -rho_i * (dux_j - dux_i) + rho_j * dux_j + rho_i * dux_i;
-  const double ay = -rho_i * (duy_j - duy_i) + rho_j * duy_j + rho_i * duy_i;
+  const double drho = rho_j - rho_i;
+  const double ax = drho * dux_j + 2.0 * rho_i * dux_i;
+  const double ay = drho * duy_j + 2.0 * rho_i * duy_i;
   return (ax * q.fx + ay * q.fy) * q.Vj;
 }
 
@@ -63,8 +65,7 @@ inline Vec tensile_control(const Pair& q, double p_i) {
 }
 
 // du_ji . grad_i W_ij, as du_j . grad W - du_i . grad W: the divergence part of the
-// quasi-Lagrangian term below (also used by the momentum diagnostics, which must see the same
-// bits).
+// quasi-Lagrangian term below (sj - si there), for the momentum diagnostics.
 inline double shift_divergence(const Pair& q, double dux_i, double duy_i, double dux_j,
                                double duy_j) {
   return (dux_j * q.fx + duy_j * q.fy) - (dux_i * q.fx + duy_i * q.fy);
@@ -80,12 +81,10 @@ inline Vec momentum_shift(const Pair& q, double rho0, double u_div_du, double ux
                           double duy_j) {
   const double sj = dux_j * q.fx + duy_j * q.fy;
   const double si = dux_i * q.fx + duy_i * q.fy;
-  double ax = ux_j * sj + ux_i * si;
-  double ay = uy_j * sj + uy_i * si;
-  const double div = u_div_du * shift_divergence(q, dux_i, duy_i, dux_j, duy_j);
-  ax -= ux_i * div;
-  ay -= uy_i * div;
-  return {rho0 * ax * q.Vj, rho0 * ay * q.Vj};
+  // u_j sj + u_i si - u_div_du u_i (sj - si), with u_i's two parts together
+  const double wi = si - u_div_du * (sj - si);
+  const double s = rho0 * q.Vj;
+  return {s * (ux_j * sj + ux_i * wi), s * (uy_j * sj + uy_i * wi)};
 }
 
 // Viscous force (eq. 4), times rho_i: K mu_eff pi_ij grad_i W_ij V_j,
