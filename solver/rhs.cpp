@@ -203,6 +203,7 @@ void Rhs::copy_to_ghosts(std::size_t nf, bool shifting_only) {
 // raw shifting sum of Sun et al. (2019): sum [1 + R (W_ij / W(dr))^n] grad_i W_ij V_j.
 void Rhs::pass_renormalisation(std::size_t nf) {
   L_.resize(3 * nf);
+  lam_.resize(nf);
   if (classify_ || class_.size() != nf) {
     class_.resize(nf);
     classify_ = true;
@@ -317,6 +318,7 @@ void Rhs::pass_renormalisation(std::size_t nf) {
     L_[3 * i + 1] = Lxy;
     L_[3 * i + 2] = Lyy;
     plam_[i] = lam;
+    lam_[i] = lam;
     pgx_[i] = Lxx * Grx + Lxy * Gry;  // <grad rho>^L = L G
     pgy_[i] = Lxy * Grx + Lyy * Gry;
     pgx1_[i] = Lxx * G1x + Lxy * G1y;
@@ -373,7 +375,6 @@ void Rhs::mark_bulk(std::size_t nf) {
 }
 
 void Rhs::pass_shifting(std::size_t nf) {
-  lam_.assign(plam_.begin(), plam_.begin() + nf);
   if (classify_) mark_bulk(nf);
   if (!phys_.shifting) {
     std::fill(pdux_.begin(), pdux_.end(), 0.0);
@@ -458,7 +459,9 @@ inline __attribute__((always_inline)) bool Rhs::pair_geometry(double xi, double 
 }
 
 StageTotals Rhs::pass_main(const double* m, std::size_t nf, Derivatives& d) {
-  for (auto* a : {&a1x_, &a1y_, &drho1_}) a->resize(nf);
+  // a1, drho1: the hydrostatic correction per unit phi; p_ ... gy_: copies of the fluid
+  // fields for output, written in the parallel loop
+  for (auto* a : {&a1x_, &a1y_, &drho1_, &p_, &nD_, &dux_, &duy_, &gx_, &gy_}) a->resize(nf);
   d.resize(nf);
   const std::size_t nblocks = (nf + kSumBlock - 1) / kSumBlock;
   block_sums_.assign(nblocks * kTotals, 0.0);
@@ -642,6 +645,12 @@ StageTotals Rhs::pass_main(const double* m, std::size_t nf, Derivatives& d) {
       sum[kPVt].add(Vi * (ui * at.x + vi * at.y));                              // eq. 6
       sum[kFy].add(Vi * ay_wall);
       sum[kMv].add(mi * vi);
+      p_[i] = pi;
+      nD_[i] = nDi;
+      dux_[i] = duxi;
+      duy_[i] = duyi;
+      gx_[i] = gxi;
+      gy_[i] = gyi;
       a1x_[i] = ah.x * inv_rho;
       a1y_[i] = ah.y * inv_rho;
       drho1_[i] = drho_s1 + drho_d1;
@@ -675,13 +684,6 @@ StageTotals Rhs::pass_main(const double* m, std::size_t nf, Derivatives& d) {
   t.max_speed = max_speed;
   t.max_nu_T = max_nuT;
   t.max_delta_rate = max_rate;
-  // keep copies of the fluid fields for output
-  p_.assign(pp_.begin(), pp_.begin() + nf);
-  nD_.assign(pnD_.begin(), pnD_.begin() + nf);
-  dux_.assign(pdux_.begin(), pdux_.begin() + nf);
-  duy_.assign(pduy_.begin(), pduy_.begin() + nf);
-  gx_.assign(pgx_.begin(), pgx_.begin() + nf);
-  gy_.assign(pgy_.begin(), pgy_.begin() + nf);
   return t;
 }
 
