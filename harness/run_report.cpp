@@ -147,8 +147,8 @@ class VtkSeries {
     const Rhs& rhs = sim.rhs();
     const Physics& ph = sim.physics();
     const std::size_t n = p.size();
-    auto vector_field = [n](const char* name, const std::vector<double>& a,
-                            const std::vector<double>& b) {
+    auto vector_field = [n](const char* name, std::span<const double> a,
+                            std::span<const double> b) {
       VtkField f{name, 2, std::vector<double>(2 * n, 0.0)};
       for (std::size_t i = 0; i < n && i < a.size() && i < b.size(); ++i) {
         f.data[2 * i] = a[i];
@@ -156,7 +156,7 @@ class VtkSeries {
       }
       return f;
     };
-    auto scalar_field = [n](const char* name, const std::vector<double>& a) {
+    auto scalar_field = [n](const char* name, std::span<const double> a) {
       VtkField f{name, 1, std::vector<double>(n, 0.0)};
       for (std::size_t i = 0; i < n && i < a.size(); ++i) f.data[i] = a[i];
       return f;

@@ -97,33 +97,60 @@ void NeighbourList::build(const CellGrid& grid, const double* x, const double* y
       overflow = std::max(overflow, k);
     }
     if (overflow <= capacity_) return;
-    capacity_ = static_cast<std::size_t>(overflow) + 16;
+    capacity_ = static_cast<std::size_t>(overflow) + kSlack;
   }
 }
 
 void NeighbourList::filter(const NeighbourList& cand, const double* x, const double* y,
                            std::size_t nf, double radius) {
   const double r2max = radius * radius;
-  capacity_ = cand.capacity_;  // a subset always fits
-  index_.resize(nf * capacity_ + kReadPad);
   count_.resize(nf);
   fluid_count_.resize(nf);
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < nf; ++i) {
-    const double xi = x[i], yi = y[i];
-    const std::uint32_t* in = cand.of(i);
-    std::uint32_t* out = index_.data() + i * capacity_;
-    const std::uint32_t nfl = cand.fluid_count(i), cnt = cand.count(i);
-    std::uint32_t k = 0;
-    for (std::uint32_t c = 0; c < cnt; ++c) {
-      if (c == nfl) fluid_count_[i] = k;
-      const std::uint32_t j = in[c];
-      const double rx = xi - x[j], ry = yi - y[j];
-      out[k] = j;  // kept only if within the radius (branch-free compaction)
-      k += rx * rx + ry * ry < r2max ? 1u : 0u;
+  // the capacity of the filtered lists is their own (they are some 20 % shorter than the
+  // candidates): it grows, and the lists are filtered again, when one does not fit
+  capacity_ = std::min(capacity_, cand.capacity_ + 1);
+  if (index_.size() != nf * capacity_ + kReadPad) {
+    // first filter of these candidates' size: the longest list first, so that the lists are
+    // allocated once, at their own size
+    std::uint32_t longest = 0;
+#pragma omp parallel for schedule(static) reduction(max : longest)
+    for (std::size_t i = 0; i < nf; ++i) {
+      const std::uint32_t* in = cand.of(i);
+      std::uint32_t k = 0;
+      for (std::uint32_t c = 0; c < cand.count(i); ++c) {
+        const double rx = x[i] - x[in[c]], ry = y[i] - y[in[c]];
+        k += rx * rx + ry * ry < r2max ? 1u : 0u;
+      }
+      longest = std::max(longest, k);
     }
-    if (nfl == cnt) fluid_count_[i] = k;
-    count_[i] = k;
+    capacity_ = std::min(cand.capacity_ + 1, static_cast<std::size_t>(longest) + kSlack);
+  }
+  for (;;) {
+    index_.resize(nf * capacity_ + kReadPad);
+    std::uint32_t longest = 0;
+#pragma omp parallel for schedule(static) reduction(max : longest)
+    for (std::size_t i = 0; i < nf; ++i) {
+      const double xi = x[i], yi = y[i];
+      const std::uint32_t* in = cand.of(i);
+      std::uint32_t* out = index_.data() + i * capacity_;
+      const std::uint32_t nfl = cand.fluid_count(i), cnt = cand.count(i);
+      const std::uint32_t last = static_cast<std::uint32_t>(capacity_) - 1;
+      std::uint32_t k = 0;
+      for (std::uint32_t c = 0; c < cnt; ++c) {
+        if (c == nfl) fluid_count_[i] = k;
+        const std::uint32_t j = in[c];
+        const double rx = xi - x[j], ry = yi - y[j];
+        out[std::min(k, last)] = j;  // kept only if within the radius (branch-free compaction)
+        k += rx * rx + ry * ry < r2max ? 1u : 0u;
+      }
+      if (nfl == cnt) fluid_count_[i] = k;
+      count_[i] = k;
+      longest = std::max(longest, k);
+    }
+    // the last slot is scratch (the compaction writes the rejected candidates of a full list
+    // there): a list fits when it leaves it free
+    if (longest < capacity_) return;
+    capacity_ = std::min(cand.capacity_ + 1, static_cast<std::size_t>(longest) + kSlack);
   }
 }
 

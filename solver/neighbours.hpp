@@ -43,6 +43,8 @@ class NeighbourList {
   /// of(i)[k] may be read (not used) for k < count(i) + kReadPad: the vectorised pair loops
   /// load a full vector of indices and discard the lanes past count(i).
   static constexpr std::size_t kReadPad = 16;
+  /// Room left above the longest list when the capacity grows.
+  static constexpr std::size_t kSlack = 4;
 
   /// Neighbours within `radius` of each of the first nf points among all n points
   /// (fluid first, then ghosts). Excludes i itself.

@@ -77,7 +77,6 @@ void Derivatives::resize(std::size_t n) {
   u.resize(n);
   v.resize(n);
   rho.resize(n);
-  rho_delta.resize(n);
 }
 
 Rhs::Rhs(const Physics& phys) : phys_(phys), kernel_(phys.h), W0_(kernel_.W(phys.dr)) {
@@ -105,8 +104,9 @@ void Rhs::load_points(const double* x, const double* y, const double* u, const d
   if (search) build_ghosts(x, y, nf, phys_.domain, support + skin, phys_.no_slip, ghosts_);
   const std::size_t n = nf + ghosts_.size();
   for (auto* a : {&px_, &py_, &pu_, &pv_, &puv_, &pvv_, &prho_, &pp_, &pV_, &pgx_, &pgy_,
-                  &pnD_, &plam_, &pdux_, &pduy_, &pdp1_, &pgx1_, &pgy1_})
+                  &pnD_, &plam_, &pdux_, &pduy_, &pgx1_, &pgy1_})
     a->resize(n);
+  pdp1_.resize(ghosts_.size());
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < nf; ++i) {
     px_[i] = x[i];
@@ -156,7 +156,6 @@ void Rhs::set_densities(const double* rho, const double* m, std::size_t nf) {
     prho_[i] = rho[i];
     pp_[i] = c02 * (rho[i] - rho0);  // equation of state (paper eq. 1)
     pV_[i] = m[i] / rho[i];
-    pdp1_[i] = 0.0;
   }
   const auto& g = ghosts_;
 #pragma omp parallel for schedule(static)
@@ -170,7 +169,7 @@ void Rhs::set_densities(const double* rho, const double* m, std::size_t nf) {
     // dp_g = -rho_s (y_g - y_s): 2 rho_s d_s at the floor, -2 rho_s d_s at the roof, 0 across a
     // side wall, both in a corner. rho_g = rho_s + phi dp_g / c0^2 (equation of state); the
     // ghost keeps its source's volume, so that the mirror part still cancels pairwise.
-    pdp1_[i] = phys_.wall_hydrostatic ? -rho[s] * (py_[i] - py_[s]) : 0.0;
+    pdp1_[k] = phys_.wall_hydrostatic ? -rho[s] * (py_[i] - py_[s]) : 0.0;
   }
 }
 
@@ -203,14 +202,12 @@ void Rhs::copy_to_ghosts(std::size_t nf, bool shifting_only) {
 // raw shifting sum of Sun et al. (2019): sum [1 + R (W_ij / W(dr))^n] grad_i W_ij V_j.
 void Rhs::pass_renormalisation(std::size_t nf) {
   L_.resize(3 * nf);
-  lam_.resize(nf);
+  nf_ = nf;
   if (classify_ || class_.size() != nf) {
     class_.resize(nf);
     classify_ = true;
   }
   gu_.resize(4 * nf);
-  sx_raw_.resize(nf);
-  sy_raw_.resize(nf);
   const double R = phys_.shift_R;
   const int nexp = phys_.shift_n;
   const bool shifting = phys_.shifting;
@@ -261,7 +258,7 @@ void Rhs::pass_renormalisation(std::size_t nf) {
           a[grx][l] += drho * fx;
           a[gry][l] += drho * fy;
           if constexpr (kGhost) {
-            const double drho1 = pdp1[j] * inv_c02;
+            const double drho1 = pdp1[j >= nf ? j - nf : 0] * inv_c02;  // per ghost
             a[g1x][l] += drho1 * fx;
             a[g1y][l] += drho1 * fy;
           }
@@ -318,7 +315,6 @@ void Rhs::pass_renormalisation(std::size_t nf) {
     L_[3 * i + 1] = Lxy;
     L_[3 * i + 2] = Lyy;
     plam_[i] = lam;
-    lam_[i] = lam;
     pgx_[i] = Lxx * Grx + Lxy * Gry;  // <grad rho>^L = L G
     pgy_[i] = Lxy * Grx + Lyy * Gry;
     pgx1_[i] = Lxx * G1x + Lxy * G1y;
@@ -333,8 +329,8 @@ void Rhs::pass_renormalisation(std::size_t nf) {
     // ||D|| = sqrt(2 D:D), D = (grad u + grad u^T) / 2
     const double dxy = 0.5 * (axy + ayx);
     pnD_[i] = std::sqrt(2.0 * (axx * axx + ayy * ayy + 2.0 * dxy * dxy));
-    sx_raw_[i] = Sx;
-    sy_raw_[i] = Sy;
+    pdux_[i] = Sx;  // the raw shifting sum, turned into delta u by pass_shifting
+    pduy_[i] = Sy;
   }
   copy_to_ghosts(nf, false);
 }
@@ -386,7 +382,7 @@ void Rhs::pass_shifting(std::size_t nf) {
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < nf; ++i) {
     const double lam = plam_[i];
-    double dux = pref * sx_raw_[i], duy = pref * sy_raw_[i];
+    double dux = pref * pdux_[i], duy = pref * pduy_[i];  // the raw sum of pass 1
     const int fs = (class_[i] >> 1) & 3;
     if (fs == 2) {
       dux = duy = 0.0;
@@ -459,10 +455,10 @@ inline __attribute__((always_inline)) bool Rhs::pair_geometry(double xi, double 
 }
 
 StageTotals Rhs::pass_main(const double* m, std::size_t nf, Derivatives& d) {
-  // a1, drho1: the hydrostatic correction per unit phi; p_ ... gy_: copies of the fluid
-  // fields for output, written in the parallel loop
-  for (auto* a : {&a1x_, &a1y_, &drho1_, &p_, &nD_, &dux_, &duy_, &gx_, &gy_}) a->resize(nf);
+  // a1, drho1: the hydrostatic correction per unit phi; gx_, gy_: <grad rho> for output
+  for (auto* a : {&a1x_, &a1y_, &drho1_, &gx_, &gy_}) a->resize(nf);
   d.resize(nf);
+  if (!delta_in_rho_) d.rho_delta.resize(nf);
   const std::size_t nblocks = (nf + kSumBlock - 1) / kSumBlock;
   block_sums_.assign(nblocks * kTotals, 0.0);
   const double rho0 = phys_.rho0, mu = phys_.mu, g = phys_.g;
@@ -565,7 +561,7 @@ StageTotals Rhs::pass_main(const double* m, std::size_t nf, Derivatives& d) {
           a[sfx][l] += q.Vj * q.fx;
           a[sfy][l] += q.Vj * q.fy;
           // ghost pressure correction per unit phi (none for fluid neighbours)
-          const double dp1 = kGhost ? dp[j] : 0.0;
+          const double dp1 = kGhost ? dp[j >= nf ? j - nf : 0] : 0.0;  // per ghost
           if constexpr (kGhost) {
             // its pressure force: -(phi dp_g) grad_i W_ig V_g
             const terms::Vec fh = terms::pressure(q, 0.0, dp1);
@@ -630,7 +626,7 @@ StageTotals Rhs::pass_main(const double* m, std::size_t nf, Derivatives& d) {
       const double Vi = mi * inv_rho;
       const double ki = mi * pi * inv_rho * inv_rho;  // m p / rho^2 = d(m e)/d rho
       d.rho[i] = delta_in_rho_ ? drho_c + drho_s + drho_d : drho_c + drho_s;
-      d.rho_delta[i] = drho_d;
+      if (!delta_in_rho_) d.rho_delta[i] = drho_d;
       d.u[i] = (ap.x + atic.x + as.x + av.x + at.x) * inv_rho;
       d.v[i] = (ap.y + atic.y + as.y + av.y + at.y) * inv_rho;
       d.x[i] = ui + duxi;
@@ -645,10 +641,6 @@ StageTotals Rhs::pass_main(const double* m, std::size_t nf, Derivatives& d) {
       sum[kPVt].add(Vi * (ui * at.x + vi * at.y));                              // eq. 6
       sum[kFy].add(Vi * ay_wall);
       sum[kMv].add(mi * vi);
-      p_[i] = pi;
-      nD_[i] = nDi;
-      dux_[i] = duxi;
-      duy_[i] = duyi;
       gx_[i] = gxi;
       gy_[i] = gyi;
       a1x_[i] = ah.x * inv_rho;
@@ -855,7 +847,8 @@ void Rhs::add_body_force(double a_tank, Derivatives& d, StageTotals& t) {
 
 std::vector<double> Rhs::point_pressure() const {
   std::vector<double> p(pp_.size());
-  for (std::size_t i = 0; i < p.size(); ++i) p[i] = pp_[i] + phi_ * pdp1_[i];
+  const std::size_t nf = p.size() - pdp1_.size();
+  for (std::size_t i = 0; i < p.size(); ++i) p[i] = pp_[i] + (i < nf ? 0.0 : phi_ * pdp1_[i - nf]);
   return p;
 }
 

@@ -17,6 +17,7 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "case.hpp"
@@ -91,10 +92,11 @@ struct StageTotals {
   double max_delta_rate = 0;
 };
 
-/// Time derivatives of the fluid state. rho_delta is the part of rho that the density
-/// diffusion contributes without the hydrostatic wall correction (D_0 of Rhs::apply_delta,
-/// evaluated at the state itself); rho includes it unless Rhs::set_delta_in_rho(false). The
-/// IMEX integrator treats it implicitly.
+/// Time derivatives of the fluid state. With Rhs::set_delta_in_rho(false) (the IMEX
+/// integrator, which treats it implicitly), rho leaves out, and rho_delta holds, the part of
+/// drho/dt that the density diffusion contributes without the hydrostatic wall correction (D_0
+/// of Rhs::apply_delta, evaluated at the state itself); otherwise rho includes it and
+/// rho_delta is not filled.
 struct Derivatives {
   std::vector<double> x, y, u, v, rho, rho_delta;
   void resize(std::size_t n);
@@ -155,11 +157,12 @@ class Rhs {
   const WendlandC2& kernel() const { return kernel_; }
 
   // Per-particle fields of the last evaluation (fluid part), for output and tests.
-  const std::vector<double>& lambda() const { return lam_; }
-  const std::vector<double>& pressure() const { return p_; }
-  const std::vector<double>& norm_D() const { return nD_; }
-  const std::vector<double>& shift_x() const { return dux_; }
-  const std::vector<double>& shift_y() const { return duy_; }
+  // (views of the fluid part of the point arrays: valid until the next evaluation)
+  std::span<const double> lambda() const { return {plam_.data(), nf_}; }
+  std::span<const double> pressure() const { return {pp_.data(), nf_}; }
+  std::span<const double> norm_D() const { return {pnD_.data(), nf_}; }
+  std::span<const double> shift_x() const { return {pdux_.data(), nf_}; }
+  std::span<const double> shift_y() const { return {pduy_.data(), nf_}; }
   const std::vector<double>& grad_rho_x() const { return gx_; }
   const std::vector<double>& grad_rho_y() const { return gy_; }
   /// grad u as (du/dx, du/dy, dv/dx, dv/dy), renormalised.
@@ -220,15 +223,16 @@ class Rhs {
   // points: fluid [0, nf), ghosts [nf, n)
   std::vector<double> px_, py_, pu_, pv_, puv_, pvv_, prho_, pp_, pV_;
   std::vector<double> pgx_, pgy_, pnD_, plam_, pdux_, pduy_;
-  // hydrostatic wall correction per unit phi: ghost pressure dp_g = -rho_s (y_g - y_s) (zero
-  // for fluid points), and the part of <grad rho> that it adds
+  // hydrostatic wall correction per unit phi: ghost pressure dp_g = -rho_s (y_g - y_s), one
+  // per ghost (pdp1_[k] for point nf + k; fluid points have none), and the part of <grad rho>
+  // that it adds (every point)
   std::vector<double> pdp1_, pgx1_, pgy1_;
   double phi_ = 0;  // g + a_tank of the last add_body_force
   // fluid only
   std::vector<double> L_;   // (Lxx, Lxy, Lyy) per particle
   std::vector<double> gu_;  // grad u, 4 per particle
-  std::vector<double> lam_, p_, nD_, dux_, duy_, gx_, gy_;
-  std::vector<double> sx_raw_, sy_raw_;
+  std::vector<double> gx_, gy_;  // <grad rho> with the hydrostatic part of the last phi
+  std::size_t nf_ = 0;           // fluid particles of the last evaluation
   // particle classes, frozen between classifications: bit 0 renormalised, bits 1-2 the
   // free-surface class (0 interior, 1 layer, 2 surface); bulk_: interior with interior
   // neighbours only (the zone of the tensile-instability control)

@@ -291,7 +291,7 @@ double Simulation::step_rk4(double t_limit) {
   if (steps_ % case_.numerics.reorder_every == 0) reorder();
   const bool periodic = phys_.domain.periodic;
   const double L = phys_.domain.L, D = phys_.domain.D;
-  ys_.resize(nf);
+  for (auto* a : {&ys_.x, &ys_.y, &ys_.u, &ys_.v, &ys_.rho}) a->resize(nf);  // no m, id
   k_.resize(nf);
   acc_.resize(nf);
   constexpr int NI = EnergyIntegrals::kCount;
@@ -478,7 +478,7 @@ double Simulation::step_ark(double t_limit) {
   const bool periodic = phys_.domain.periodic;
   const double L = phys_.domain.L, D = phys_.domain.D;
   constexpr int NI = EnergyIntegrals::kCount;
-  ys_.resize(nf);
+  for (auto* a : {&ys_.x, &ys_.y, &ys_.u, &ys_.v, &ys_.rho}) a->resize(nf);  // no m, id
   fe_.resize(S);
   fi_.resize(S);
   for (int k = 0; k < S; ++k) {

@@ -210,6 +210,7 @@ TEST(ImexOperator, AppliedToItsOwnDensityItIsTheDensityDiffusionOfTheRhs) {
   rhs.evaluate(p.x.data(), p.y.data(), p.u.data(), p.v.data(), p.rho.data(), p.m.data(), nf, d,
                true);
   Rhs op(sim.physics());
+  op.set_delta_in_rho(false);  // d.rho_delta: the density diffusion alone
   // the classes of the first evaluation (prepare_delta does not reclassify): evaluate first
   op.evaluate(p.x.data(), p.y.data(), p.u.data(), p.v.data(), p.rho.data(), p.m.data(), nf, d,
               true);

@@ -356,6 +356,48 @@ TEST(NeighbourList, FilteredCandidatesEqualASearchAtTheNewPositions) {
   EXPECT_GT(changed, 50u);  // the motion changed some lists: the test can fail
 }
 
+// A list that grows to exactly the filtered capacity, with rejected candidates after its last
+// neighbour: the compaction must not write them over that neighbour.
+TEST(NeighbourList, FilterKeepsAListThatFillsItsCapacity) {
+  const Geometry g;
+  const double r = g.radius(), skin = 0.1 * r;
+  const double cx = 0.5 * g.L, cy = 0.5 * g.D, pi = std::acos(-1.0);
+  Points p;
+  p.x.push_back(cx);
+  p.y.push_back(cy);
+  // points 1..20 at 0.5 r (neighbours), 21..40 at 1.05 r (candidates only)
+  for (int k = 1; k <= 40; ++k) {
+    const double d = (k <= 20 ? 0.5 : 1.05) * r, a = 2.0 * pi * k / 40.0;
+    p.x.push_back(cx + d * std::cos(a));
+    p.y.push_back(cy + d * std::sin(a));
+  }
+  const std::size_t nf = 1;
+  CellGrid wide;
+  wide.setup(-r - skin, -r - skin, g.L + r + skin, g.D + r + skin, r + skin);
+  wide.build(p.x.data(), p.y.data(), p.size());
+  NeighbourList cand;
+  cand.build(wide, p.x.data(), p.y.data(), nf, r + skin);
+  ASSERT_EQ(cand.count(0), 40u);
+  NeighbourList filtered;
+  filtered.filter(cand, p.x.data(), p.y.data(), nf, r);
+  ASSERT_EQ(filtered.count(0), 20u);
+  // the filtered capacity is now the longest list plus its slack: fill it exactly
+  const std::size_t grow = filtered.capacity() - 20;
+  ASSERT_LT(grow, 20u);
+  for (std::size_t k = 21; k < 21 + grow; ++k) {
+    p.x[k] = cx + 0.5 * (p.x[k] - cx) / 1.05;
+    p.y[k] = cy + 0.5 * (p.y[k] - cy) / 1.05;
+  }
+  filtered.filter(cand, p.x.data(), p.y.data(), nf, r);
+  CellGrid grid = g.grid();
+  grid.build(p.x.data(), p.y.data(), p.size());
+  NeighbourList direct;
+  direct.build(grid, p.x.data(), p.y.data(), nf, r);
+  ASSERT_EQ(direct.count(0), 20 + grow);
+  ASSERT_EQ(filtered.count(0), direct.count(0));
+  EXPECT_TRUE(std::equal(direct.of(0), direct.of(0) + direct.count(0), filtered.of(0)));
+}
+
 // The forced water case through its release and first impacts, with reorderings every 10
 // steps: the Verlet lists give the bits of a search at every stage (neighbour_skin = 0), and
 // they search far less often.

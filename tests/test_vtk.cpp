@@ -310,7 +310,7 @@ TEST(VtkFields, RefreshGivesTheFieldsOfTheCurrentState) {
   const Physics& ph = a.physics();
   auto max_eos_error = [&](const Simulation& s) {
     double e = 0;
-    const std::vector<double>& p = s.rhs().pressure();
+    const auto p = s.rhs().pressure();
     for (std::size_t i = 0; i < s.particles().size(); ++i)
       e = std::max(e, std::fabs(p[i] - ph.c0 * ph.c0 * (s.particles().rho[i] - ph.rho0)));
     return e;
