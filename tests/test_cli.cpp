@@ -367,12 +367,22 @@ TEST_F(CliTest, DamagedCheckpointIsAnInputError) {
 }
 
 TEST_F(CliTest, SignalStopsTheRunWithACheckpointAndItContinues) {
-  // SIGTERM 0.7 s into a run of 3 periods (about 30 s on one core here, so it cannot finish):
-  // exit 143, a checkpoint and no run.json. The checkpoint (at about 0.07 T) continues to
-  // 0.2 T, an output time of both runs, and ends in the bits of a run of 0.2 T from the start.
+  // SIGTERM into a run of 3 periods (about 15 s on one core here, so it cannot finish): exit
+  // 143, a checkpoint and no run.json. The signal goes once the run has written its first
+  // periodic checkpoint (0.2 s of stepping: it has taken steps, whatever the machine's load; a
+  // fixed delay was too short on a loaded machine). The checkpoint continues to 0.2 T, an
+  // output time of both runs, and ends in the bits of a run of 0.2 T from the start.
   const std::string args = "run water-forced --N 16 --quiet";
-  const Result s = run(args + " --periods 3 --threads 1 --out s",
-                       "timeout --preserve-status -s TERM 0.7 ");
+  const std::string cmd = "cd '" + tmp_.string() + "' && ('" + kExe + "' " + args +
+                          " --periods 3 --threads 1 --checkpoint-every 0.2 --out s"
+                          " >stdout.txt 2>stderr.txt & p=$!;"
+                          " for i in $(seq 1200); do [ -f s/checkpoint.bin ] && break; sleep 0.05;"
+                          " done; kill -TERM $p; wait $p)";
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  Result s;
+  s.code = WEXITSTATUS(status);
+  s.err = slurp(tmp_ / "stderr.txt");
   ASSERT_EQ(s.code, 128 + 15) << s.err;
   EXPECT_NE(s.err.find("checkpoint"), std::string::npos) << s.err;
   EXPECT_NE(s.err.find("rerun the same command"), std::string::npos) << s.err;
