@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "case_io.hpp"
+#include "case_schema.hpp"
 #include "convergence_study.hpp"
 #include "ensemble.hpp"
 #include "interrupt.hpp"
@@ -442,7 +443,17 @@ int command_cases() {
   return 0;
 }
 
-int command_show(const std::string& case_name, const std::vector<std::string>& sets) {
+int command_show(const std::string& case_name, const std::vector<std::string>& sets,
+                 bool schema) {
+  if (schema) {  // docs/cases.md: every key's default, unit, range and meaning
+    if (!case_name.empty() || !sets.empty()) {
+      throw InputError("show --schema: takes no CASE or --set (it documents every key, with "
+                       "water-forced's defaults)");
+    }
+    std::cout << slosh::case_schema_markdown();
+    return 0;
+  }
+  if (case_name.empty()) throw InputError("show: CASE is required (or --schema)");
   slosh::Case c = slosh::load_case(case_name);
   for (const std::string& s : sets) slosh::apply_set(c, s);
   std::cout << slosh::case_to_json(c).dump(2) << std::endl;
@@ -485,8 +496,11 @@ int dispatch(int argc, char** argv) {
   CLI::App* cases = app.add_subcommand("cases", "list the built-in cases");
   std::string show_case;
   std::vector<std::string> show_sets;
+  bool show_schema = false;
   CLI::App* show = app.add_subcommand("show", "print the fully resolved case as JSON");
-  show->add_option("CASE", show_case, "built-in case name or case JSON file")->required();
+  show->add_option("CASE", show_case, "built-in case name or case JSON file");
+  show->add_flag("--schema", show_schema,
+                 "print every case key (default, unit, range, meaning) as Markdown instead");
   show->add_option("--set", show_sets, "override a case field (repeatable, applied in order)")
       ->type_name("KEY.PATH=VALUE")
       ->allow_extra_args(false);
@@ -519,7 +533,7 @@ int dispatch(int argc, char** argv) {
   if (!slosh::mpi_is_root()) return 0;  // the other commands do not simulate
   if (report->parsed()) return command_report(report_dirs);
   if (cases->parsed()) return command_cases();
-  if (show->parsed()) return command_show(show_case, show_sets);
+  if (show->parsed()) return command_show(show_case, show_sets, show_schema);
   throw InputError("no command given (commands: " + command_list() + "; see --help)");
 }
 
