@@ -103,6 +103,20 @@ foreach(group EndToEnd BadInput)
 endforeach()
 # ---- end of the validation test -------------------------------------------------------------
 
+# ---- README.md and docs/ (Python test, /usr/bin/python3) -----------------------------------
+# tests/test_docs.py: Links (relative links, anchors and repository paths of README.md and
+# docs/*.md exist), Rules (README length and first commands, every page opens with a
+# paragraph, no commit hashes), Cases (docs/cases.md equals `slosh-study show --schema`),
+# Output (every key a tiny run, a failed run and a tiny study write is in docs/output.md, and
+# the other way round; ~10 s). Scratch files in build/test-tmp.
+foreach(group Links Rules Cases Output)
+  add_test(NAME docs.${group}
+           COMMAND /usr/bin/python3 -B ${CMAKE_SOURCE_DIR}/tests/test_docs.py ${group})
+  set_tests_properties(docs.${group} PROPERTIES LABELS docs TIMEOUT 300
+                       ENVIRONMENT "${SLOSH_PY_TEST_ENV};SLOSH_STUDY_EXE=$<TARGET_FILE:slosh-study>")
+endforeach()
+# ---- end of the docs test --------------------------------------------------------------------
+
 # Longer physics checks: label "long", excluded from CI (ctest -LE long).
 file(GLOB SLOSH_LONG_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/long/*.cpp)
 if(SLOSH_LONG_TEST_SOURCES)
