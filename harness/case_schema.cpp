@@ -44,14 +44,15 @@ std::vector<CaseKeySpec> make_specs() {
       {"tank.vortex_U", "m/s", any, any, "0 unless tank.periodic is true", {}, "",
        "periodic box only: amplitude U of the initial Taylor-Green vortex; 0 is fluid at rest"},
       // fluid
-      {"fluid.name", "", any, any, "", {}, "", "a label for the reports (\"water\", \"oil\"); not used by the physics"},
+      {"fluid.name", "", any, any, "", {}, "",
+       "a label for the reports (\"water\", \"oil\"); not used by the physics"},
       {"fluid.rho0", "kg/m^3", gt(0), any, "", {}, "", "reference density rho0"},
       {"fluid.mu", "Pa s", ge(0), any, "", {}, "", "dynamic viscosity mu"},
       {"fluid.c0", "m/s", gt(0), any, "", {}, "",
        "artificial speed of sound; p = c0^2 (rho - rho0)"},
       {"fluid.g", "m/s^2", ge(0), any, "", {}, "", "gravity"},
       {"fluid.wall", "", any, any, "", {"free-slip", "no-slip"}, "",
-       "wall condition of the viscous term (docs/model.md, Walls)"},
+       "wall condition of the viscous term ([model.md](model.md#walls))"},
       // numerics
       {"numerics.N", "-", ge(4), le(2000), "", {}, "",
        "resolution: dr = H / N (D / N in the periodic box); run and ensemble use it, "
@@ -87,7 +88,7 @@ std::vector<CaseKeySpec> make_specs() {
       {"numerics.lambda_renorm", "-", ge(0), lt(1), "", {}, "",
        "no renormalisation (L = I) where the smallest eigenvalue of B is below this"},
       {"numerics.integrator", "", any, any, "", {"rk4", "ark3", "ark4"}, "",
-       "time integration (docs/numerics.md); the ark schemes are experimental"},
+       "time integration ([numerics.md](numerics.md)); the ark schemes are experimental"},
       {"numerics.implicit_tolerance", "-", gt(0), lt(1), "", {}, "",
        "IMEX: relative residual of each implicit stage solve"},
       {"numerics.implicit_max_iterations", "-", ge(1), any, "", {}, "",
@@ -101,7 +102,7 @@ std::vector<CaseKeySpec> make_specs() {
       {"numerics.visc_factor", "-", gt(0), any, "", {}, "",
        "viscous limit dt <= visc_factor h^2 / (nu + max nu_T)"},
       {"numerics.delta_factor", "-", gt(0), any, "", {}, "",
-       "RK4: density-diffusion limit dt <= delta_factor / max_i sum_j delta_ij |F_ij| V_j"},
+       "RK4: density-diffusion limit dt <= delta_factor / max_i sum_j delta_ij F_ij V_j ([numerics.md](numerics.md#time-step-of-rk4))"},
       {"numerics.force_factor", "-", gt(0), any, "", {}, "",
        "body-force limit dt <= force_factor sqrt(h / max|f|)"},
       {"numerics.dt_fixed", "s", ge(0), any, "", {}, "",
@@ -159,6 +160,16 @@ std::string cell(const std::string& s) {
   std::string out = "`";
   out += s;
   out += '`';
+  return out;
+}
+
+/// Text for a table cell: a '|' would end the cell, so it is escaped.
+std::string table_text(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '|') out += '\\';
+    out += c;
+  }
   return out;
 }
 
@@ -229,7 +240,7 @@ std::string case_schema_markdown() {
          << "| key | default | unit | allowed | meaning |\n|---|---|---|---|---|\n";
     }
     md << "| " << cell(s.path) << " | " << value_cell(at_path(base, s.path)) << " | "
-       << cell(s.unit) << " | " << allowed_cell(s, at_path(base, s.path)) << " | " << s.meaning
+       << cell(s.unit) << " | " << allowed_cell(s, at_path(base, s.path)) << " | " << table_text(s.meaning)
        << " |\n";
   }
   md << "\n## Built-in cases\n\n"

@@ -118,6 +118,20 @@ class Rules(unittest.TestCase):
                 self.assertEqual(lines[1], "")
                 self.assertRegex(lines[2], r"^[A-Za-z`*]", "a paragraph, not a list or table")
 
+    def test_table_rows_have_the_header_cells(self):
+        """A '|' in a cell must be escaped, or GitHub splits the cell (code spans too)."""
+        for page in [README] + PAGES:
+            header = None
+            for number, line in enumerate(without_code_blocks(read(page)).splitlines(), 1):
+                if not line.startswith("|"):
+                    header = None
+                    continue
+                cells = len(re.findall(r"(?<!\\)\|", line))
+                if header is None:
+                    header = cells
+                with self.subTest(page=os.path.relpath(page, SOURCE), line=number):
+                    self.assertEqual(cells, header, line)
+
     def test_no_commit_hashes_or_histories(self):
         commit = re.compile(r"\b(?=[0-9a-f]*[a-f])(?=[0-9a-f]*[0-9])[0-9a-f]{7,40}\b")
         for page in [README] + PAGES:
