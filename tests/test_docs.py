@@ -189,7 +189,10 @@ def leaf_paths(paths):
 class Output(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        cls.tmp = tempfile.mkdtemp(prefix="slosh_test_docs_", dir=os.environ.get("SLOSH_TEST_TMP"))
+        scratch = os.environ.get("SLOSH_TEST_TMP")
+        if scratch:
+            os.makedirs(scratch, exist_ok=True)
+        cls.tmp = tempfile.mkdtemp(prefix="slosh_test_docs_", dir=scratch or None)
         tiny = ["--N", "6", "--periods", "0.04", "--threads", "1", "--quiet"]
 
         def study(*args):
