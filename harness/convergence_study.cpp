@@ -12,6 +12,7 @@
 #include "case_io.hpp"
 #include "convergence.hpp"
 #include "ensemble.hpp"
+#include "errors.hpp"
 #include "json_io.hpp"
 #include "mpi_dist.hpp"
 #include "stats.hpp"
@@ -58,15 +59,68 @@ std::string level_dir(int N) {
 
 }  // namespace
 
+// The presets. Measurements behind them (single members, seed 1, 1 thread, the 2-core machine
+// loaded by other work; CPU seconds from /usr/bin/time):
+//   water-forced to t/T = 1.5: N = 12, 16: E_diss/dE 0.0100, 0.0183 (the first roof impact of
+//     the coarse levels is under way at 1.45-1.5), 15 and 50 CPU s; N = 24 reached only
+//     t/T = 0.99 in 398 CPU s (30 028 steps: the violent flow's short steps); N = 50
+//     (reports/runs): 0.77. N = 16 from 1.5 to 1.75 T (the impact): 11 000 steps, 66 CPU s.
+//   to t/T = 2 (E_diss/dE at 1.8 / 1.9 / 2.0):
+//     water N = 8, 10, 12: 0.230/0.255/0.356, 0.222/0.239/0.323, 0.304/0.343/0.477: not monotone;
+//     oil   N = 8, 10, 12: 0.160/0.169/0.257, 0.181/0.192/0.278, 0.196/0.212/0.298: monotone, the
+//       differences shrink at 1.8 (0.021, 0.015), hardly at 1.9 and 2.0 (the second impact);
+//     11, 23, 49 CPU s (water), 13, 25, 50 (oil).
+//   oil-forced at A = 5 mm (no lift-off), N = 16 to 2 T: E_diss/dE = -0.003, the energy that
+//     particle shifting feeds in: numerics only, no physical dissipation to converge.
+const std::vector<StudyPreset>& study_presets() {
+  static const std::vector<StudyPreset> presets = {
+      // quick, the default `convergence`: oil through the first roof impact of the liquid
+      // slab. Oil's viscosity (no-slip walls, mu = 0.045 Pa s) keeps the coarse levels' flow
+      // laminar and coherent, so their dissipation at the impact converges where water's does
+      // not; the window ends after the impact and before the next one.
+      {"quick", "oil-forced", {8, 10, 12}, 3, 1.8,
+       "oil-forced through the first roof impact of the liquid slab (t/T 1.5-1.7 at these N) "
+       "to t/T = 1.8, after it and before the next; the coarse levels that fit in 10 minutes "
+       "on 2 cores, where single members measured monotone E_diss/dE with shrinking "
+       "differences (water at the same levels did not converge)"},
+      // impact: the violent window the quick study cannot afford: water through the first
+      // roof impact at the resolutions where it is violent (N = 24 takes 398 CPU s a member
+      // to t/T = 1, N = 36 several times that: an hour or more on 2 cores).
+      {"impact", "water-forced", {16, 24, 36}, 3, 1.5,
+       "water-forced through the first roof impact (t/T = 1.5), N = 16, 24, 36 (ratio 1.5): "
+       "the violent case at the smallest affordable-in-an-hour levels"},
+      {"paper", "water-forced", {50, 100, 200}, 10, 25,
+       "the paper's set-up: N = 50, 100, 200, 10 members, 25 periods"},
+  };
+  return presets;
+}
+
+const StudyPreset& study_preset(const std::string& name) {
+  for (const StudyPreset& p : study_presets())
+    if (p.name == name) return p;
+  std::string names;
+  for (const std::string& n : study_preset_names()) names += (names.empty() ? "" : ", ") + n;
+  throw InputError("--preset: unknown preset '" + name + "' (presets: " + names + ")");
+}
+
+std::vector<std::string> study_preset_names() {
+  std::vector<std::string> names;
+  for (const StudyPreset& p : study_presets()) names.push_back(p.name);
+  return names;
+}
+
 int run_convergence(const Case& c, const std::vector<int>& N_list, int reps,
                     const RunOptions& opt) {
   const auto start = std::chrono::steady_clock::now();
   ensure_directory(opt.out_dir);
   const fs::path out(opt.out_dir);
   std::vector<WorkItem> items;
-  for (int N : N_list) {
-    const std::vector<WorkItem> level = ensemble_items(c, N, reps, (out / level_dir(N)).string(),
-                                                       "N = " + std::to_string(N) + "  ");
+  for (std::size_t l = 0; l < N_list.size(); ++l) {
+    const int N = N_list[l];
+    const std::vector<WorkItem> level =
+        ensemble_items(c, N, reps, (out / level_dir(N)).string(),
+                       "level " + std::to_string(l + 1) + "/" + std::to_string(N_list.size()) +
+                           "  N = " + std::to_string(N) + "  ");
     items.insert(items.end(), level.begin(), level.end());
   }
   const WorkOutcome w = run_work_items(items, opt);
@@ -92,6 +146,9 @@ int run_convergence(const Case& c, const std::vector<int>& N_list, int reps,
                         {"path", level_dir(N)},
                         {"status", ens["status"]},
                         {"members_in_statistics", ens["members_in_statistics"]},
+                        {"particles", ens["particles"]},
+                        {"max_abs_residual_over_dE", ens["max_abs_residual_over_dE"]},
+                        {"members_wall_seconds", ens["members_wall_seconds"]},
                         {"final_E_diss_over_dE", fin}});
       if (fin["mean"].is_number()) {
         N_ok.push_back(N);

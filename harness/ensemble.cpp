@@ -187,6 +187,16 @@ int write_ensemble_report(const Case& c, int N, int reps, const std::string& dir
     if (m.in_statistics && !first_ok) first_ok = &m;
   }
   j["dE"] = first_ok ? first_ok->run.value("dE", json(nullptr)) : json(nullptr);
+  j["particles"] = first_ok ? first_ok->run.value("particles", json(nullptr)) : json(nullptr);
+  // The largest balance residual of every member that reports one (failed ones included).
+  json worst_residual = nullptr;
+  for (const Member& m : members) {
+    if (!m.run.is_object()) continue;
+    const json r = m.run.value("balance", json::object()).value("max_abs_residual_over_dE", json());
+    if (r.is_number() && (worst_residual.is_null() || r.get<double>() > worst_residual.get<double>()))
+      worst_residual = r;
+  }
+  j["max_abs_residual_over_dE"] = worst_residual;
   j["T"] = 1.0 / f0;
   j["t_over_T"] = grid;
 

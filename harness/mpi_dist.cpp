@@ -2,9 +2,13 @@
 
 #include <mpi.h>
 
+#include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <map>
 
 #include "errors.hpp"
 #include "interrupt.hpp"
@@ -85,6 +89,63 @@ int run_on_root(const std::function<int()>& fn) {
   return code;
 }
 
+// Steps per period ~ N^1.7: measured over the quick preset's window (oil- and water-forced,
+// N = 8, 10, 12 to t/T = 2: steps ~ N^1.9, CPU seconds ~ N^3.6 to N^3.9). The violent flow of
+// the larger levels, where the density-diffusion limit sets the step, has N^0.6 (README, "Cost
+// model"); the ETA is calibrated on the measured wall time anyway, the exponent only
+// extrapolates it to the finer levels still to run.
+constexpr double kStepExponent = 1.7;
+
+double work_weight(const Case& c) {
+  return std::pow(static_cast<double>(c.numerics.N), 2.0 + kStepExponent) * c.time.periods;
+}
+
+StudyEta::StudyEta(std::vector<double> weights) : weights_(std::move(weights)) {
+  for (double w : weights_) {
+    before_.push_back(total_);
+    total_ += w;
+  }
+}
+
+double StudyEta::seconds_left(std::size_t k, double fraction, double elapsed) const {
+  if (k >= weights_.size()) return -1;
+  const double done = before_[k] + weights_[k] * std::clamp(fraction, 0.0, 1.0);
+  if (!(done > 0) || !(elapsed > 0)) return -1;
+  return elapsed * (total_ - done) / done;
+}
+
+namespace {
+
+/// The ETA of this rank's items still to run (the progress line is rank 0's), attached to
+/// each item's run options by run_one.
+struct RankEta {
+  RankEta(const std::vector<WorkItem>& items, const std::vector<bool>& reused, int rank,
+          int size) {
+    std::vector<double> w;
+    for (std::size_t i = static_cast<std::size_t>(rank); i < items.size(); i += size) {
+      if (reused[i]) continue;
+      position[i] = w.size();
+      w.push_back(work_weight(items[i].c));
+    }
+    eta = StudyEta(std::move(w));
+  }
+  RunOptions options(const RunOptions& opt, std::size_t i) const {
+    RunOptions o = opt;
+    const std::size_t k = position.at(i);
+    o.study_seconds_left = [this, k](double fraction) {
+      const double elapsed =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      return eta.seconds_left(k, fraction, elapsed);
+    };
+    return o;
+  }
+  std::map<std::size_t, std::size_t> position;  // item -> index among this rank's items
+  StudyEta eta{std::vector<double>{}};
+  std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
+};
+
+}  // namespace
+
 WorkOutcome run_work_items(const std::vector<WorkItem>& items, const RunOptions& opt) {
   WorkOutcome out;
   out.reused.resize(items.size());
@@ -92,6 +153,7 @@ WorkOutcome run_work_items(const std::vector<WorkItem>& items, const RunOptions&
     out.reused[i] = run_is_reusable(items[i].dir, items[i].c, items[i].seed);
   }
   mpi_barrier();  // every rank has decided before any rank writes
+  const RankEta rank_eta(items, out.reused, mpi_rank(), mpi_size());
 
   if (!mpi_active()) {  // serial: errors propagate as they are
     for (std::size_t i = 0; i < items.size(); ++i) {
@@ -100,7 +162,7 @@ WorkOutcome run_work_items(const std::vector<WorkItem>& items, const RunOptions&
         throw InterruptedError("stopped by signal " + std::to_string(interrupt_signal()) +
                                    " between members; rerun the same command to continue",
                                interrupt_signal());
-      RunOptions o = opt;
+      RunOptions o = rank_eta.options(opt, i);
       o.out_dir = items[i].dir;
       o.label = items[i].label;
       run_case(items[i].c, items[i].seed, o, nullptr);
@@ -116,7 +178,7 @@ WorkOutcome run_work_items(const std::vector<WorkItem>& items, const RunOptions&
       signal = interrupt_signal();
       break;
     }
-    RunOptions o = opt;
+    RunOptions o = rank_eta.options(opt, i);
     o.out_dir = items[i].dir;
     o.label = items[i].label;
     o.quiet = opt.quiet || rank != 0;

@@ -59,6 +59,27 @@ struct WorkOutcome {
   std::vector<bool> reused;  // per item: a valid earlier run.json was kept
 };
 
+/// The relative cost of one run of the case: particles x steps ~ N^2 N^1.7 x periods (the
+/// steps per period measured over the quick preset's window, harness/mpi_dist.cpp).
+double work_weight(const Case& c);
+
+/// The study-wide ETA of the progress line: the wall time so far divided by the work done so
+/// far (finished items and the fraction of the current one, weighted by work_weight) times
+/// the work left.
+class StudyEta {
+ public:
+  /// weights: one per item still to run, in the order they run.
+  explicit StudyEta(std::vector<double> weights);
+  /// Wall seconds left when item k has done `fraction` (0..1) of its simulated time and the
+  /// study has run for `elapsed` seconds; -1 before any work is done.
+  double seconds_left(std::size_t k, double fraction, double elapsed) const;
+
+ private:
+  std::vector<double> before_;  // sum of the weights of the items before k
+  std::vector<double> weights_;
+  double total_ = 0;
+};
+
 /// Every rank first decides which items are reusable (run_is_reusable; the same answer on
 /// all ranks, as nothing is written before the barrier that follows), then runs its share
 /// of the others, then waits for all ranks. Progress is shown on rank 0 only. Throws

@@ -4,6 +4,7 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -80,9 +81,10 @@ double peak_rss_bytes() {
 /// One-line progress on stderr: "member k/n  t/T = x/y  steps/s  ETA", at most 4 a second.
 class ProgressLine {
  public:
-  ProgressLine(std::string label, double T, bool enabled, double t0 = 0, long steps0 = 0)
+  ProgressLine(std::string label, double T, bool enabled, double t0 = 0, long steps0 = 0,
+               std::function<double(double)> study_left = {})
       : label_(std::move(label)), T_(T), enabled_(enabled), t0_(t0), steps0_(steps0),
-        start_(Clock::now()) {}
+        study_left_(std::move(study_left)), start_(Clock::now()) {}
   ~ProgressLine() {
     if (shown_) std::fprintf(stderr, "\n");
   }
@@ -93,12 +95,19 @@ class ProgressLine {
     last_ = now;
     const double wall = std::chrono::duration<double>(now - start_).count();
     char eta[32] = "--:--";
-    if (t > t0_ && wall > 0) {
-      const long s = std::lround((t_end - t) * wall / (t - t0_));
+    double left = -1;
+    if (study_left_) {
+      left = study_left_(t_end > 0 ? std::clamp(t / t_end, 0.0, 1.0) : 0.0);
+    } else if (t > t0_ && wall > 0) {
+      left = (t_end - t) * wall / (t - t0_);
+    }
+    if (left >= 0) {
+      const long s = std::lround(left);
       std::snprintf(eta, sizeof eta, "%ld:%02ld:%02ld", s / 3600, s / 60 % 60, s % 60);
     }
-    std::fprintf(stderr, "\r%s  t/T = %.3f/%.3f  %.0f steps/s  ETA %s   ", label_.c_str(), t / T_,
-                 t_end / T_, wall > 0 ? (steps - steps0_) / wall : 0.0, eta);
+    std::fprintf(stderr, "\r%s  t/T = %.3f/%.3f  %.0f steps/s  %s %s   ", label_.c_str(), t / T_,
+                 t_end / T_, wall > 0 ? (steps - steps0_) / wall : 0.0,
+                 study_left_ ? "study ETA" : "ETA", eta);
     std::fflush(stderr);
     shown_ = true;
   }
@@ -110,6 +119,7 @@ class ProgressLine {
   bool enabled_;
   double t0_;  // where this process started (a continued run)
   long steps0_;
+  std::function<double(double)> study_left_;
   bool shown_ = false;
   Clock::time_point start_, last_;
 };
@@ -365,7 +375,7 @@ int run_case(const Case& c, std::uint64_t seed, const RunOptions& opt, json* sum
   const double wall_before = cursor.wall_seconds;
 
   ProgressLine progress(opt.label, sim.period(), !opt.quiet && ::isatty(2), sim.time(),
-                        sim.steps());
+                        sim.steps(), opt.study_seconds_left);
   std::unique_ptr<VtkSeries> vtk;
   RunControl control;
   control.progress = [&](double t, double t_end, long steps) { progress.update(t, t_end, steps); };

@@ -3,6 +3,7 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -20,6 +21,10 @@ struct RunOptions {
   /// successful run and on SIGINT/SIGTERM/SIGHUP); 0 writes none. A matching checkpoint found in
   /// OUT is always continued.
   double checkpoint_every_seconds = 900;
+  /// Set by a study of several runs: the wall seconds left of the whole study once this run
+  /// has done `fraction` (0..1) of its simulated time, negative while unknown. The progress
+  /// line then ends with that "study ETA" instead of the run's own.
+  std::function<double(double fraction)> study_seconds_left;
 };
 
 /// The checkpoint file of a run directory: DIR/checkpoint.bin.

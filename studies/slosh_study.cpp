@@ -6,6 +6,7 @@
 // explicit options --N, --reps, --seed, --periods. --N and --reps default to the case's
 // numerics.N (run, ensemble) or ensemble.N_list (convergence) and ensemble.reps.
 #include <omp.h>
+#include <fcntl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -39,34 +40,9 @@ namespace {
 namespace fs = std::filesystem;
 using slosh::InputError;
 
-// ---- presets --------------------------------------------------------------------------------
-// quick: the default `convergence` (no CASE): water-forced at N = 12, 17, 24 (refinement ratio
-// ~ sqrt 2), 3 members, half a period: the release, the menisci collapse and the onset of the
-// Rayleigh-Taylor instability, before the first jets reach the roof. Within one period the
-// finest level already has roof impacts and the coarser ones not yet, so the levels do not
-// converge (measured: N = 10/14/20 over 1 period gave E_diss/dE = 0.055/0.037/0.18). About a
-// minute on 2 idle cores (measured 1 min 10 s); the 10-minute limit leaves room for a loaded
-// machine.
-constexpr const char* kQuickCase = "water-forced";
-const std::vector<int> kQuickN = {12, 17, 24};
-constexpr int kQuickReps = 3;
-constexpr double kQuickPeriods = 0.5;
-// paper: the set-up of the paper (N = 50, 100, 200; 10 members; 25 periods).
-const std::vector<int> kPaperN = {50, 100, 200};
-constexpr int kPaperReps = 10;
-constexpr double kPaperPeriods = 25;
-
-struct Preset {
-  std::vector<int> N;
-  int reps;
-  double periods;
-};
-
-Preset preset_named(const std::string& name) {
-  if (name == "quick") return {kQuickN, kQuickReps, kQuickPeriods};
-  if (name == "paper") return {kPaperN, kPaperReps, kPaperPeriods};
-  throw InputError("--preset: unknown preset '" + name + "' (presets: quick, paper)");
-}
+// ---- presets ---------------------------------------------------------------------------------
+// The presets (quick, the default of `convergence`; impact; paper) and why they are what they
+// are: harness/convergence_study.cpp.
 
 const std::map<std::string, std::string> kCaseDescriptions = {
     {"water-forced", "water in the tank under the damped-cosine heave motion (paper Fig. 3)"},
@@ -149,6 +125,8 @@ struct SimOptions {
   std::string N, reps, seed, periods, threads, out, vtk_every, preset, checkpoint_every;
   std::vector<std::string> sets;
   bool quiet = false;
+  bool no_report = false;  // convergence: no report.html at the end
+  bool dry_run = false;    // ensemble, convergence: print the resolved study, run nothing
 };
 
 void add_sim_options(CLI::App* app, SimOptions& o, bool list_N) {
@@ -180,6 +158,7 @@ struct Resolved {
   slosh::Case c;
   std::vector<int> N;  // one entry for run and ensemble
   int reps = 1;
+  std::string preset;  // the preset's name, empty without one
   slosh::RunOptions run;
 };
 
@@ -209,13 +188,14 @@ void check_motion(const slosh::Case& c) {
 
 Resolved resolve(const SimOptions& o) {
   Resolved r;
-  std::optional<Preset> preset;
+  const slosh::StudyPreset* preset = nullptr;
   std::string case_name = o.case_name;
-  if (!o.preset.empty()) preset = preset_named(o.preset);
-  if (o.command == "convergence" && case_name.empty()) {
-    case_name = kQuickCase;
-    if (!preset) preset = preset_named("quick");
+  if (!o.preset.empty()) preset = &slosh::study_preset(o.preset);
+  if (o.command == "convergence" && case_name.empty() && !preset) {
+    preset = &slosh::study_preset("quick");
   }
+  if (case_name.empty() && preset) case_name = preset->case_name;
+  if (preset) r.preset = preset->name;
   r.c = slosh::load_case(case_name);
   if (preset) r.c.time.periods = preset->periods;
   for (const std::string& s : o.sets) slosh::apply_set(r.c, s);
@@ -276,6 +256,27 @@ Resolved resolve(const SimOptions& o) {
   return r;
 }
 
+/// --dry-run: the study as it would run (the resolved case with the study's levels and
+/// members, the window, the output folder) as JSON on stdout; nothing runs or is written.
+int print_plan(const SimOptions& o, const Resolved& r) {
+  if (!slosh::mpi_is_root()) return 0;
+  slosh::Case c = r.c;
+  c.ensemble.reps = r.reps;
+  if (o.command == "convergence") c.ensemble.N_list = r.N;
+  if (o.command == "ensemble") c.numerics.N = r.N.front();
+  nlohmann::json j = {{"schema", "slosh-study.plan/1"},
+                      {"command", o.command},
+                      {"preset", r.preset.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.preset)},
+                      {"N", r.N},
+                      {"reps", r.reps},
+                      {"periods", r.c.time.periods},
+                      {"out", r.run.out_dir},
+                      {"case", slosh::case_to_json(c)}};
+  if (!r.preset.empty()) j["why"] = slosh::study_preset(r.preset).why;
+  std::cout << j.dump(2) << std::endl;
+  return 0;
+}
+
 // ---- commands -------------------------------------------------------------------------------
 
 void say(const std::string& line) {
@@ -332,6 +333,7 @@ void report_members(const nlohmann::json& ens, const std::string& level = "") {
 
 int command_ensemble(const SimOptions& o) {
   Resolved r = resolve(o);
+  if (o.dry_run) return print_plan(o, r);
   slosh::ensure_directory(r.run.out_dir);
   set_threads(r);
   nlohmann::json ens;
@@ -355,8 +357,59 @@ int command_ensemble(const SimOptions& o) {
   return code;
 }
 
+std::string formatted(const char* format, double x) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, x);
+  return buf;
+}
+
+/// The summary `convergence` ends with: one row per level, the order, the Richardson value,
+/// the GCI and where the reports are.
+void print_convergence_summary(const nlohmann::json& conv, const std::string& path) {
+  auto num = [](const nlohmann::json& v, const char* format) {
+    return v.is_number() ? formatted(format, v.get<double>()) : std::string("n/a");
+  };
+  const nlohmann::json& time = conv["case"]["time"];
+  say("convergence " + conv["status"].get<std::string>() + ": " +
+      conv["case"]["name"].get<std::string>() + ", t/T = 0 to " +
+      num(time["periods"], "%g") + ", " + std::to_string(conv["levels"].size()) + " levels x " +
+      std::to_string(conv["reps"].get<int>()) + " members");
+  char row[200];
+  std::snprintf(row, sizeof row, "  %6s %9s %8s %24s %12s %9s", "N", "particles", "members",
+                "final E_diss/dE", "max |R|/dE", "wall [s]");
+  say(row);
+  for (const auto& l : conv["levels"]) {
+    const auto& fin = l["final_E_diss_over_dE"];
+    const std::string value = fin["mean"].is_number()
+                                  ? num(fin["mean"], "%.5g") + " +- " + num(fin["std"], "%.2g")
+                                  : "n/a";
+    const std::string members = std::to_string(l["members_in_statistics"].get<int>()) + "/" +
+                                std::to_string(conv["reps"].get<int>());
+    std::snprintf(row, sizeof row, "  %6d %9s %8s %24s %12s %9s", l["N"].get<int>(),
+                  num(l.value("particles", nlohmann::json()), "%.0f").c_str(), members.c_str(),
+                  value.c_str(), num(l.value("max_abs_residual_over_dE", nlohmann::json()), "%.2e").c_str(),
+                  num(l.value("members_wall_seconds", nlohmann::json()), "%.1f").c_str());
+    say(row);
+  }
+  const auto& order = conv["observed_order"];
+  say("observed order p = " + num(order["p"], "%.3g") + " (" + order["status"].get<std::string>() +
+      ": " + order["reason"].get<std::string>() + ")");
+  const auto& gci = conv["gci"];
+  say("Richardson value of the final E_diss/dE = " + num(conv["richardson"]["value"], "%.5g") +
+      ", GCI fine = " +
+      (gci["fine"].is_number() ? formatted("%.3g %%", 100 * gci["fine"].get<double>()) : "n/a") +
+      " (safety factor " + num(gci["safety_factor"], "%g") + ")");
+  const auto& history = conv["observed_order_history"];
+  say("order of the E_diss/dE(t/T) history p = " + num(history["p"], "%.3g") + " (" +
+      history["status"].get<std::string>() + ")");
+  say("convergence.json: " + path);
+}
+
+int run_report_script(const std::vector<std::string>& dirs, bool print_paths);
+
 int command_convergence(const SimOptions& o) {
   Resolved r = resolve(o);
+  if (o.dry_run) return print_plan(o, r);
   slosh::ensure_directory(r.run.out_dir);
   set_threads(r);
   const int code = slosh::run_convergence(r.c, r.N, r.reps, r.run);
@@ -368,11 +421,25 @@ int command_convergence(const SimOptions& o) {
     report_members(slosh::read_json_file((fs::path(dir) / "ensemble.json").string()),
                    level["path"].get<std::string>() + "/");
   }
-  if (!o.quiet || code != 0) {
-    const auto& order = conv["observed_order"];
-    const std::string p = order["p"].is_number() ? fixed(order["p"].get<double>(), 3) : "n/a";
-    say("convergence " + conv["status"].get<std::string>() + ": observed order p = " + p + " (" +
-        order["status"].get<std::string>() + "); " + path);
+  if (!o.quiet || code != 0) print_convergence_summary(conv, path);
+  if (!o.no_report) {
+    // The report is a view of the study: when it cannot be made, say how to get it and keep
+    // the study's exit code.
+    std::string problem;
+    try {
+      std::cout.flush();
+      const int rc = run_report_script({r.run.out_dir}, false);
+      if (rc != 0) problem = "make_report.py exited " + std::to_string(rc);
+    } catch (const InputError& e) {
+      problem = e.what();
+    }
+    const std::string html = (fs::path(r.run.out_dir) / "report.html").string();
+    if (problem.empty()) {
+      if (!o.quiet || code != 0) say("report: " + html);
+    } else {
+      complain("warning: no report written (" + problem + "); the study's results are in " +
+               path + "; after fixing it: slosh-study report " + r.run.out_dir);
+    }
   }
   return code;
 }
@@ -401,7 +468,10 @@ std::string find_report_script() {
                    " (set SLOSH_REPORT_SCRIPT to its path)");
 }
 
-int command_report(const std::vector<std::string>& dirs) {
+/// Runs reports/make_report.py on the directories (print_paths: its stdout, the reports'
+/// paths, goes to ours; else to /dev/null). Throws InputError when it cannot run or cannot
+/// import matplotlib; returns its exit code otherwise.
+int run_report_script(const std::vector<std::string>& dirs, bool print_paths) {
   const std::string python = "/usr/bin/python3";
   const std::string script = find_report_script();
   if (::access(python.c_str(), X_OK) != 0) {
@@ -417,6 +487,10 @@ int command_report(const std::vector<std::string>& dirs) {
   const pid_t pid = ::fork();
   if (pid < 0) throw InputError("report: cannot start " + python);
   if (pid == 0) {
+    if (!print_paths) {
+      const int null = ::open("/dev/null", O_WRONLY);
+      if (null >= 0) ::dup2(null, 1);
+    }
     ::execv(python.c_str(), argv.data());
     std::_Exit(127);
   }
@@ -427,11 +501,13 @@ int command_report(const std::vector<std::string>& dirs) {
   const int code = WEXITSTATUS(status);
   if (code == 3) {
     throw InputError("report: matplotlib or numpy cannot be imported by " + python +
-                     " (install python3-matplotlib and python3-numpy)");
+                     " (install them: apt-get install python3-matplotlib python3-numpy)");
   }
   if (code == 127) throw InputError("report: cannot run " + python);
   return code;  // 2: the script has said what is wrong
 }
+
+int command_report(const std::vector<std::string>& dirs) { return run_report_script(dirs, true); }
 
 int command_cases() {
   for (const std::string& name : slosh::builtin_case_names()) {
@@ -468,16 +544,25 @@ int dispatch(int argc, char** argv) {
   CLI::App* conv = app.add_subcommand("convergence", "ensembles over several N, observed order");
   run->add_option("CASE", sim.case_name, "built-in case name or case JSON file")->required();
   ens->add_option("CASE", sim.case_name, "built-in case name or case JSON file")->required();
-  conv->add_option("CASE", sim.case_name, "built-in case or file (default: water-forced, quick)");
+  conv->add_option("CASE", sim.case_name, "built-in case or file (default: the quick preset's)");
   add_sim_options(run, sim, false);
   add_sim_options(ens, sim, false);
   add_sim_options(conv, sim, true);
   run->add_option("--vtk-every", sim.vtk_every, "VTK snapshot every X periods (OUT/vtk/)")
       ->type_name("X");
-  ens->add_option("--preset", sim.preset, "quick | paper (reps, periods, the finest N)")
+  std::string preset_names;
+  for (const std::string& n : slosh::study_preset_names())
+    preset_names += (preset_names.empty() ? "" : " | ") + n;
+  ens->add_option("--preset", sim.preset, preset_names + " (reps, periods, the finest N)")
       ->type_name("NAME");
-  conv->add_option("--preset", sim.preset, "quick | paper (N list, reps, periods)")
+  conv->add_option("--preset", sim.preset,
+                   preset_names + " (N list, reps, periods; default without CASE: quick)")
       ->type_name("NAME");
+  conv->add_flag("--no-report", sim.no_report, "do not write OUT/report.html at the end");
+  for (CLI::App* sub : {ens, conv}) {
+    sub->add_flag("--dry-run", sim.dry_run,
+                  "print the resolved study (case, levels, members, window) as JSON; run nothing");
+  }
 
   std::vector<std::string> report_dirs;
   CLI::App* report = app.add_subcommand("report", "plots and report.html from existing reports");

@@ -36,6 +36,12 @@ const std::string kTinyRun = "run hydrostatic --N 8 --set time.periods=0.2 --thr
 const std::string kTinyEnsemble =
     "ensemble hydrostatic --N 8 --reps 2 --periods 0.1 --threads 1 --quiet";
 
+// The quick preset (the default study), pinned: harness/convergence_study.cpp says why these.
+const std::string kQuickCase = "oil-forced";
+const std::vector<int> kQuickN = {8, 10, 12};
+constexpr int kQuickReps = 3;
+constexpr double kQuickPeriods = 1.8;
+
 std::string slurp(const fs::path& p) {
   std::ifstream f(p, std::ios::binary);
   std::ostringstream ss;
@@ -115,6 +121,9 @@ TEST_F(CliTest, BadInputExitsTwoWithAMessageAndLeavesReportsAlone) {
       {"run hydrostatic --periods abc" + out, "--periods"},
       {"run hydrostatic --threads 0" + out, "--threads"},
       {"convergence hydrostatic --preset foo" + out, "foo"},
+      {"convergence --preset foo --dry-run" + out, "--preset"},
+      {"run hydrostatic --no-report" + out, "--no-report"},
+      {"run hydrostatic --dry-run" + out, "--dry-run"},
       {"convergence hydrostatic --N 25,abc" + out, "abc"},
       {"convergence hydrostatic --N 8,8" + out, "--N"},
       {"ensemble hydrostatic --N 8,12" + out, "--N"},
@@ -566,7 +575,8 @@ TEST_F(CliTest, EnsembleListsFailedMembers) {
 
 TEST_F(CliTest, ConvergenceWritesItsReport) {
   const Result r =
-      run("convergence hydrostatic --N 8,9,10 --reps 1 --periods 0.1 --threads 1 --quiet --out c");
+      run("convergence hydrostatic --N 8,9,10 --reps 1 --periods 0.1 --threads 1 --quiet --no-report "
+          "--out c");
   ASSERT_EQ(r.code, 0) << r.err;
   const json c = read_json(tmp_ / "c" / "convergence.json");
   EXPECT_EQ(c["schema"], "slosh-study.convergence/1");
@@ -583,6 +593,141 @@ TEST_F(CliTest, ConvergenceWritesItsReport) {
   EXPECT_EQ(c["observed_order_history"]["method"], "l2-norm-history");
   EXPECT_TRUE(c["richardson"].contains("value"));
   EXPECT_EQ(c["gci"]["safety_factor"], 1.25);
+}
+
+// The default study (`slosh-study convergence`, the quick preset) as resolved by the command
+// line: case, levels, members and window. A change of the default has to change this test
+// and the README's account of why (harness/convergence_study.cpp).
+TEST_F(CliTest, QuickPresetIsTheDefaultStudy) {
+  const Result r = run("convergence --dry-run --out c");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json plan = json::parse(r.out);
+  EXPECT_EQ(plan["schema"], "slosh-study.plan/1");
+  EXPECT_EQ(plan["preset"], "quick");
+  EXPECT_EQ(plan["case"]["name"], kQuickCase);
+  EXPECT_EQ(plan["N"], json(kQuickN));
+  EXPECT_EQ(plan["reps"], kQuickReps);
+  EXPECT_EQ(plan["periods"], kQuickPeriods);
+  EXPECT_EQ(plan["case"]["time"]["periods"], kQuickPeriods);
+  EXPECT_EQ(plan["case"]["ensemble"]["N_list"], json(kQuickN));
+  EXPECT_EQ(plan["case"]["ensemble"]["reps"], kQuickReps);
+  EXPECT_FALSE(plan["why"].get<std::string>().empty());
+  EXPECT_FALSE(fs::exists(tmp_ / "c")) << "a dry run wrote its output folder";
+  // --preset quick says the same; explicit options still win over the preset.
+  EXPECT_EQ(json::parse(run("convergence --preset quick --dry-run --out c").out), plan);
+  const json smaller = json::parse(run("convergence --N 8,10 --reps 2 --dry-run").out);
+  EXPECT_EQ(smaller["N"], json({8, 10}));
+  EXPECT_EQ(smaller["reps"], 2);
+  EXPECT_EQ(smaller["periods"], kQuickPeriods);
+}
+
+/// Rewrites every member's E_diss/dE (its final value and its series, scaled by t/t_end)
+/// so that the level's ensemble mean is phi(N), with a spread across the members that
+/// cancels in the mean.
+void make_synthetic(const fs::path& study, const std::vector<int>& Ns, int reps,
+                    double (*phi)(int)) {
+  for (int N : Ns) {
+    for (int k = 0; k < reps; ++k) {
+      const fs::path path = study / ("N" + std::to_string(N)) / "members" / std::to_string(k) /
+                            "run.json";
+      json run = read_json(path);
+      const double value = phi(N) * (1.0 + 1e-3 * (k - 0.5 * (reps - 1)));
+      json& s = run["series"];
+      const double t_end = s["t_over_T"].back().get<double>();
+      for (std::size_t i = 0; i < s["t_over_T"].size(); ++i) {
+        s["E_diss_over_dE"][i] = value * s["t_over_T"][i].get<double>() / t_end;
+      }
+      run["final"]["E_diss_over_dE"] = value;
+      std::ofstream(path) << run.dump();
+    }
+  }
+}
+
+// The default study's pipeline (quick case, ensembles, observed order, convergence.json, the
+// summary) with small levels whose members' results are replaced by synthetic ones,
+// phi(N) = 0.5 + 2 / N^2: the study reuses the members and must observe p = 2 and the
+// Richardson value 0.5. (The real order is the study's output and is never asserted.)
+TEST_F(CliTest, SmallLevelsOfTheQuickStudyGiveAFiniteOrder) {
+  const std::string args =
+      "convergence --N 8,10,12 --reps 2 --periods 0.02 --threads 1 --no-report --out c";
+  const Result first = run(args);
+  ASSERT_EQ(first.code, 0) << first.err;
+  make_synthetic(tmp_ / "c", {8, 10, 12}, 2, [](int N) { return 0.5 + 2.0 / (N * N); });
+  const Result r = run(args);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json c = read_json(tmp_ / "c" / "convergence.json");
+  EXPECT_EQ(c["case"]["name"], kQuickCase);
+  for (const auto& level : c["levels"]) {
+    EXPECT_TRUE(level["particles"].is_number());
+    EXPECT_TRUE(level["max_abs_residual_over_dE"].is_number());
+    EXPECT_GT(level["final_E_diss_over_dE"]["std"].get<double>(), 0.0);
+  }
+  const json& order = c["observed_order"];
+  ASSERT_EQ(order["status"], "monotone") << order["reason"];
+  EXPECT_NEAR(order["p"].get<double>(), 2.0, 1e-6);
+  EXPECT_NEAR(c["richardson"]["value"].get<double>(), 0.5, 1e-6);
+  EXPECT_TRUE(c["gci"]["fine"].is_number());
+  EXPECT_EQ(c["observed_order_history"]["status"], "monotone");
+  EXPECT_NEAR(c["observed_order_history"]["p"].get<double>(), 2.0, 1e-6);
+  // the summary: a row per level, the order, the Richardson value and GCI, the report path
+  for (const char* text : {"final E_diss/dE", "max |R|/dE", "observed order p = 2 (monotone",
+                           "Richardson value of the final E_diss/dE = 0.5", "GCI fine = ",
+                           "convergence.json: c/convergence.json"}) {
+    EXPECT_NE(r.out.find(text), std::string::npos) << text << "\n" << r.out;
+  }
+  for (int N : {8, 10, 12}) {
+    const std::string row = "\n  " + std::string(N < 10 ? "     " : "    ") + std::to_string(N) + " ";
+    EXPECT_NE(r.out.find(row), std::string::npos) << N << "\n" << r.out;
+  }
+  EXPECT_EQ(r.out.find("report: "), std::string::npos) << "--no-report wrote a report";
+  EXPECT_FALSE(fs::exists(tmp_ / "c" / "report.html"));
+}
+
+// The report at the end of a study: written by default, skipped with --no-report, and a
+// warning (not a failure) when matplotlib is missing.
+TEST_F(CliTest, ConvergenceWritesTheReportUnlessTold) {
+  const std::string args = "convergence hydrostatic --N 8,9,10 --reps 1 --periods 0.1 --threads 1";
+  const Result skipped = run(args + " --no-report --out a");
+  ASSERT_EQ(skipped.code, 0) << skipped.err;
+  EXPECT_FALSE(fs::exists(tmp_ / "a" / "report.html"));
+  EXPECT_NE(skipped.out.find("convergence.json: a/convergence.json"), std::string::npos)
+      << skipped.out;
+
+  std::ofstream(tmp_ / "no_mpl.py") << "import sys\nsys.exit(3)\n";
+  const Result no_mpl = run(args + " --out b", "SLOSH_REPORT_SCRIPT=no_mpl.py ");
+  EXPECT_EQ(no_mpl.code, 0) << no_mpl.err;
+  EXPECT_TRUE(fs::exists(tmp_ / "b" / "convergence.json"));
+  EXPECT_NE(no_mpl.err.find("warning: no report written"), std::string::npos) << no_mpl.err;
+  EXPECT_NE(no_mpl.err.find("python3-matplotlib"), std::string::npos) << no_mpl.err;
+  EXPECT_NE(no_mpl.err.find("slosh-study report b"), std::string::npos) << no_mpl.err;
+
+  if (std::system("/usr/bin/python3 -c 'import matplotlib, numpy' >/dev/null 2>&1") != 0) {
+    GTEST_SKIP() << "no matplotlib: the default report is not checked";
+  }
+  const Result made = run(args + " --out d", "MPLCONFIGDIR='" + tmp_.string() + "' ");
+  ASSERT_EQ(made.code, 0) << made.err;
+  EXPECT_TRUE(fs::exists(tmp_ / "d" / "report.html"));
+  EXPECT_NE(made.out.find("report: d/report.html"), std::string::npos) << made.out;
+}
+
+// On a terminal the progress line covers the whole study (level, member, t/T, the study's
+// ETA); with stderr not a terminal there is none.
+TEST_F(CliTest, ProgressLineCoversTheStudyOnATerminal) {
+  if (std::system("command -v script >/dev/null 2>&1") != 0) GTEST_SKIP() << "no script(1)";
+  const std::string args =
+      "convergence hydrostatic --N 8,9,10 --reps 2 --periods 0.2 --threads 1 --no-report";
+  // script(1) gives the command a terminal; its output (the terminal's) goes to tty.txt
+  const std::string cmd = "cd '" + tmp_.string() + "' && script -qec \"'" + kExe + "' " + args +
+                          " --out t\" /dev/null > tty.txt 2>&1 < /dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(tmp_ / "tty.txt");
+  const std::string tty = slurp(tmp_ / "tty.txt");
+  for (const char* text : {"level 1/3  N = 8  member 1/2", "level 3/3  N = 10  member 2/2",
+                           "t/T = ", "study ETA 0:"}) {
+    EXPECT_NE(tty.find(text), std::string::npos) << text << "\n" << tty;
+  }
+  const Result piped = run(args + " --out p");
+  ASSERT_EQ(piped.code, 0) << piped.err;
+  EXPECT_EQ(piped.err.find("ETA"), std::string::npos) << piped.err;
 }
 
 TEST_F(CliTest, MpiEnsembleEqualsSerial) {

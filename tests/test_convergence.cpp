@@ -2,10 +2,14 @@
 // 2008, J. Fluids Eng. 130, 078001) for scalars and for time histories.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
 #include "convergence.hpp"
+#include "convergence_study.hpp"
+#include "errors.hpp"
+#include "mpi_dist.hpp"
 
 namespace slosh {
 namespace {
@@ -231,6 +235,48 @@ TEST(ObservedOrderHistory, InsufficientAndMalformedInput) {
   EXPECT_THROW(observed_order_history({25, 50, 100}, {{1.0}, {1.0, 2.0}, {1.0}}),
                std::invalid_argument);
   EXPECT_THROW(observed_order_history({25, 50, 100}, {{}, {}, {}}), std::invalid_argument);
+}
+
+// ---- the study around the estimate ----------------------------------------------------------
+
+TEST(StudyPresets, QuickComesFirstAndUnknownNamesTheOption) {
+  const std::vector<std::string> names = study_preset_names();
+  ASSERT_FALSE(names.empty());
+  EXPECT_EQ(names.front(), "quick");
+  for (const std::string& n : names) {
+    const StudyPreset& p = study_preset(n);
+    EXPECT_EQ(p.name, n);
+    EXPECT_GE(p.N.size(), 3u) << n << ": an order needs three levels";
+    EXPECT_TRUE(std::is_sorted(p.N.begin(), p.N.end())) << n;
+    EXPECT_GE(p.reps, 2) << n << ": an ensemble needs a spread";
+    EXPECT_GT(p.periods, 0) << n;
+    EXPECT_FALSE(p.why.empty()) << n;
+  }
+  EXPECT_EQ(study_preset("paper").N, std::vector<int>({50, 100, 200}));
+  try {
+    study_preset("nope");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--preset"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("quick"), std::string::npos) << e.what();
+  }
+}
+
+TEST(StudyEta, ScalesTheTimeSoFarByTheWorkLeft) {
+  const StudyEta eta({1.0, 2.0, 3.0});
+  EXPECT_EQ(eta.seconds_left(0, 0.0, 5.0), -1);  // nothing done yet: unknown
+  // done 1 + 2 x 0.5 = 2 of 6 in 20 s: 4 units left at 10 s each
+  EXPECT_DOUBLE_EQ(eta.seconds_left(1, 0.5, 20.0), 40.0);
+  EXPECT_DOUBLE_EQ(eta.seconds_left(2, 1.0, 33.0), 0.0);
+  EXPECT_EQ(eta.seconds_left(3, 0.5, 20.0), -1);  // not an item
+  Case a, b;
+  a.numerics.N = 12;
+  b.numerics.N = 24;
+  a.time.periods = b.time.periods = 1;
+  EXPECT_GT(work_weight(b) / work_weight(a), 4.0);  // particles alone grow 4x
+  b.numerics.N = 12;
+  b.time.periods = 2;
+  EXPECT_DOUBLE_EQ(work_weight(b), 2 * work_weight(a));
 }
 
 }  // namespace
