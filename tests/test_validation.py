@@ -204,6 +204,7 @@ class BadInput(unittest.TestCase):
         (["--periods", "-1"], "--periods"),
         (["--periods", "nan"], "--periods"),
         (["--preset", "huge"], "--preset"),
+        (["--preset", "paper", "--with-100"], "--with-100"),
         (["--only", "water"], "--only"),
         (["--mpi", "0"], "--mpi"),
         (["--mpirun-args", "-v"], "--mpirun-args"),
@@ -232,6 +233,38 @@ class BadInput(unittest.TestCase):
                     self.assertEqual(len(lines), 1, err)
                     self.assertIn(option, lines[0])
                     self.assertFalse(os.path.exists(out), "bad input wrote %s" % out)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+    def test_paper_preset_is_slosh_studys(self):
+        """--preset paper takes its size from slosh-study's own paper preset (--dry-run) and
+        runs the studies as `slosh-study ... --preset paper`, adding only the options given."""
+        tmp = tempfile.mkdtemp(prefix="slosh_test_validation_paper_", dir=scratch_root())
+        try:
+            out = os.path.join(tmp, "never")
+            r = subprocess.run([EXE, "convergence", "--preset", "paper", "--dry-run"],
+                               capture_output=True, text=True)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            paper = json.loads(r.stdout)
+            code, stdout, err = run_script("--preset", "paper", "--dry-run", "--out", out,
+                                           "--slosh-study", EXE)
+            self.assertEqual(code, 0, err)
+            commands = [l for l in stdout.splitlines() if l.startswith("$ ") and " report " not in l]
+            self.assertEqual(len(commands), len(STUDIES), stdout)
+            for line in commands:
+                self.assertIn(" --preset paper ", line + " ")
+                self.assertNotIn(" --reps ", line)
+                self.assertNotIn(" --periods ", line)
+            rows = [l.split() for l in stdout.splitlines() if l.strip().startswith("water-forced ")]
+            self.assertEqual([int(r[1]) for r in rows], paper["N"], stdout)
+            self.assertIn(" --no-report", [l for l in commands if " convergence " in l][0])
+            # an option given is passed on beside the preset
+            code, stdout, err = run_script("--preset", "paper", "--reps", "2", "--dry-run",
+                                           "--out", out, "--slosh-study", EXE)
+            self.assertEqual(code, 0, err)
+            self.assertIn("--preset paper --reps 2 ", stdout)
+            self.assertFalse(os.path.exists(out), "a dry run wrote %s" % out)
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
 
