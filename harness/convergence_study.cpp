@@ -72,17 +72,25 @@ std::string level_dir(int N) {
 //     11, 23, 49 CPU s (water), 13, 25, 50 (oil).
 //   oil-forced at A = 5 mm (no lift-off), N = 16 to 2 T: E_diss/dE = -0.003, the energy that
 //     particle shifting feeds in: numerics only, no physical dissipation to converge.
+//   The quick study with 3 members (ensembles, 1 thread): oil-forced N = 8, 10, 12 to 1.8 T:
+//     E_diss/dE = 0.111 +- 0.048, 0.188 +- 0.038, 0.218 +- 0.048, p = 3.51 (monotone),
+//     Richardson 0.252, GCI 19 %; 23, 51, 117 CPU s for the 3 members of each level (192 in
+//     all: about 2 minutes on the idle 2-core machine). The finest difference (0.030) is about
+//     the standard error of a 3-member mean (0.028): hence 6 members (384 CPU s, 3-4 min).
+//     (The 1.8 T value is taken during the impact at N = 8, after most of it at N = 12.)
 const std::vector<StudyPreset>& study_presets() {
   static const std::vector<StudyPreset> presets = {
       // quick, the default `convergence`: oil through the first roof impact of the liquid
       // slab. Oil's viscosity (no-slip walls, mu = 0.045 Pa s) keeps the coarse levels' flow
       // laminar and coherent, so their dissipation at the impact converges where water's does
-      // not; the window ends after the impact and before the next one.
-      {"quick", "oil-forced", {8, 10, 12}, 3, 1.8,
+      // not. The window ends at 1.8 T: the impact starts at 1.5 T and is mostly over at N = 12,
+      // still under way at N = 8; from 1.9 T the next rise begins.
+      {"quick", "oil-forced", {8, 10, 12}, 6, 1.8,
        "oil-forced through the first roof impact of the liquid slab (t/T 1.5-1.7 at these N) "
-       "to t/T = 1.8, after it and before the next; the coarse levels that fit in 10 minutes "
-       "on 2 cores, where single members measured monotone E_diss/dE with shrinking "
-       "differences (water at the same levels did not converge)"},
+       "to t/T = 1.8; the coarse levels that fit in 10 minutes on 2 cores, where the oil "
+       "ensemble means converge monotonically (water's members at the same levels do not); 6 "
+       "members because the members' spread (std 0.04-0.05) is as large as the finest "
+       "levels' difference"},
       // impact: the violent window the quick study cannot afford: water through the first
       // roof impact at the resolutions where it is violent (N = 24 takes 398 CPU s a member
       // to t/T = 1, N = 36 several times that: an hour or more on 2 cores).

@@ -392,8 +392,9 @@ void print_convergence_summary(const nlohmann::json& conv, const std::string& pa
     say(row);
   }
   const auto& order = conv["observed_order"];
+  const std::string reason = order["reason"].get<std::string>();
   say("observed order p = " + num(order["p"], "%.3g") + " (" + order["status"].get<std::string>() +
-      ": " + order["reason"].get<std::string>() + ")");
+      (reason.empty() ? "" : ": " + reason) + ")");
   const auto& gci = conv["gci"];
   say("Richardson value of the final E_diss/dE = " + num(conv["richardson"]["value"], "%.5g") +
       ", GCI fine = " +

@@ -39,7 +39,7 @@ const std::string kTinyEnsemble =
 // The quick preset (the default study), pinned: harness/convergence_study.cpp says why these.
 const std::string kQuickCase = "oil-forced";
 const std::vector<int> kQuickN = {8, 10, 12};
-constexpr int kQuickReps = 3;
+constexpr int kQuickReps = 6;
 constexpr double kQuickPeriods = 1.8;
 
 std::string slurp(const fs::path& p) {
