@@ -111,6 +111,10 @@ std::vector<CaseKeySpec> make_specs() {
        "the run diverges when dt falls below dt_collapse x the first dt"},
       {"numerics.reorder_every", "steps", ge(1), any, "", {}, "",
        "steps between cell reorderings of the particle arrays"},
+      {"numerics.neighbour_skin", "-", ge(0), le(1), "", {}, "",
+       "Verlet skin of the neighbour lists, as a fraction of the support 2h: candidates are "
+       "searched again when a particle has moved half of it (or the arrays are reordered); "
+       "the lists, so the results, are the same bits for any skin; 0 searches at every stage"},
       // motion
       {"motion.law", "", any, any, "", {"damped-cosine", "file", "coupled", "none"}, "",
        "tank motion: forced damped cosine, a recorded file, the coupled 1-DoF rig, or at rest"},
