@@ -141,8 +141,10 @@ for t, bload, label in ((t2, bload2, "2 thr, wall"), (t1, bload1, "1 thr, CPU ti
         frac = 4 * gn / t[f"Step/{N}"]
         how = f"bench {label}: 4 x {gn:.2f} ms / {t[f'Step/{N}']:.1f} ms"
         if N == 100 and t is t2:
-            row("(e) nbr search + ghosts / step, N=100", f"{frac:.1%}", "<= 15%", frac <= 0.15,
-                bload, how)
+            # a run searches about once per 10 steps (Verlet lists) and filters at every stage:
+            # this is the share a search at every stage would take (the perf row: the real one)
+            row("(e) search + ghosts at 4 stages / step, N=100", f"{frac:.1%}", "<= 15%",
+                frac <= 0.15, bload, how)
         else:
             rows.append((f"    (N={N})", f"{frac:.1%}", "", "", bload, how))
 perf_txt = os.path.join(out, "b1.perf.txt")
@@ -162,7 +164,7 @@ if os.path.exists(perf_txt) and os.path.getsize(perf_txt) > 0:
             share[sym] = share.get(sym, 0.0) + pct
     nbr = sum(v for k, v in share.items()
               if any(s in k for s in ("build_ghosts", "CellGrid::build", "CellGrid::cell_of",
-                                      "NeighbourList::build", "Rhs::load_points",
+                                      "NeighbourList::build", "NeighbourList::filter", "Rhs::load_points",
                                       "Simulation::reorder", "Particles::permute")))
     rows.append(("    (perf, run (b), 1 thr)", f"{nbr / 100:.1%}", "", "", b1["_load"],
                  "share of the CPU samples"))

@@ -412,7 +412,7 @@ Case taylor_green() {
   // Cartesian lattice stays mirror-symmetric about every saddle and vortex line of the vortex,
   // so the shifting sum stays small while the saddle flow strains the lattice, until it
   // collapses at the four saddle points at t ~ 0.18 s (decay rate +27 % at 50 x 50; +0.3 %
-  // with the noise; README, "Taylor-Green vortex").
+  // with the noise; docs/VALIDATION.md, "Taylor–Green vortex").
   c.ensemble.noise = 0.01;
   c.motion.law = MotionLawKind::None;
   c.motion.f = 1;  // T = 1 s

@@ -91,7 +91,7 @@ int run_on_root(const std::function<int()>& fn) {
 
 // Steps per period ~ N^1.7: measured over the quick preset's window (oil- and water-forced,
 // N = 8, 10, 12 to t/T = 2: steps ~ N^1.9, CPU seconds ~ N^3.6 to N^3.9). The violent flow of
-// the larger levels, where the density-diffusion limit sets the step, has N^0.6 (README, "Cost
+// the larger levels, where the density-diffusion limit sets the step, has N^0.6 (docs/performance.md, "Cost
 // model"); the ETA is calibrated on the measured wall time anyway, the exponent only
 // extrapolates it to the finer levels still to run.
 constexpr double kStepExponent = 1.7;

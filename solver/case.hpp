@@ -9,7 +9,7 @@ namespace slosh {
 
 enum class WallCondition { FreeSlip, NoSlip };
 
-/// Time integration (MODEL.md section 7; README "Time step"): classical RK4 with every term
+/// Time integration (MODEL.md section 7; docs/numerics.md, "Time step of RK4"): classical RK4 with every term
 /// explicit, or an additive Runge-Kutta scheme of Kennedy & Carpenter (2003) with the density
 /// diffusion implicit (solver/tableau.hpp): ARK3(2)4L[2]SA or ARK4(3)6L[2]SA.
 enum class Integrator { RK4, ARK3, ARK4 };
@@ -68,7 +68,7 @@ struct NumericsParams {
   double cfl = 1.5;              // acoustic limit dt <= cfl h / (c0 + max|u|)
   double visc_factor = 0.125;    // viscous limit dt <= visc_factor h^2 / (nu + max nu_T)
   double delta_factor = 0.5;     // RK4 only: density-diffusion limit dt <= delta_factor / max_i sum_j delta_ij |F_ij| V_j
-                                 // (0.7: the largest value the energy check accepts; README "Time step")
+                                 // (0.7: the largest value the energy check accepts; docs/numerics.md, "Time step of RK4")
   double force_factor = 0.25;    // body-force limit dt <= force_factor sqrt(h / max|f|)
   double dt_fixed = 0;           // > 0: fixed time step (s), for convergence tests of the integrator
   double dt_collapse = 1e-3;     // divergence when dt < dt_collapse x initial dt

@@ -347,7 +347,7 @@ void Rhs::pass_renormalisation(std::size_t nf) {
 // The prefactor is the velocity form of Sun et al. (2019) as MODEL.md gives it; the position
 // shift of Sun et al. (2017), -CFL Ma (2h)^2 S_i per step, read as a velocity with
 // dt = CFL h / c0, would be twice as strong. Public implementations of the 2019 law use 2h U_max
-// too (README, "Shifting"), and the Taylor-Green check passes with it, so it is kept.
+// too (docs/model.md, "Shifting"), and the Taylor-Green check passes with it, so it is kept.
 // The bulk of the tensile-instability control (Sun et al. 2018): interior particles none of
 // whose neighbours (fluid, or the source of a ghost) is in the free-surface or layer class.
 // Their kernel support is complete, so the p_j - p_i form adds no net force beyond the

@@ -638,8 +638,9 @@ void make_synthetic(const fs::path& study, const std::vector<int>& Ns, int reps,
                     double (*phi)(int)) {
   for (int N : Ns) {
     for (int k = 0; k < reps; ++k) {
-      const fs::path path = study / ("N" + std::to_string(N)) / "members" / std::to_string(k) /
-                            "run.json";
+      std::string level = "N";  // (not "N" + std::string: GCC 12's -Wrestrict false positive)
+      level += std::to_string(N);
+      const fs::path path = study / level / "members" / std::to_string(k) / "run.json";
       json run = read_json(path);
       const double value = phi(N) * (1.0 + 1e-3 * (k - 0.5 * (reps - 1)));
       json& s = run["series"];

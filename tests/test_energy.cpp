@@ -693,7 +693,7 @@ TEST(EnergyForce, WallForceIsExactMomentumChangeWithConservativeTerms) {
 }
 
 // With every term on, over 0.6 periods at N = 12: 0.023 % RMS with the hydrostatic wall
-// correction (the tensile control then does almost no work, see README); 1.67 % before it, when
+// correction (the tensile control then does almost no work, see docs/model.md); 1.67 % before it, when
 // this test was a known failure of the long suite. The net forces: TIC 0.024 %, the fluid
 // pairs' u div du 0.0034 % of RMS(F_y); with them the identity holds to 2e-14.
 TEST(EnergyForce, WallForceMatchesMomentumBalanceN12) {

@@ -205,7 +205,7 @@ struct TaylorGreenResult {
 // The particles start on the case's lattice with its seeded noise (0.01 dr, seed 1). Without the
 // noise the lattice stays mirror-symmetric about the saddle and vortex lines, the shifting sum
 // stays small, and the strained lattice collapses at the saddle points at t ~ 0.18 s: decay rate
-// +27 % at 50 x 50 (README, "Taylor-Green vortex").
+// +27 % at 50 x 50 (docs/VALIDATION.md, "Taylor–Green vortex").
 [[maybe_unused]] TaylorGreenResult run_taylor_green(int N, double t_end, double fit_from) {
   Case c = builtin_case("taylor-green");
   c.numerics.N = N;

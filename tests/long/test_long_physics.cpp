@@ -73,7 +73,7 @@ TEST(LongPhysicsViolent, BalanceHoldsAtOneThousandthOfDeltaEN20) {
 }
 
 // F_y against the momentum balance over 2 periods at N = 20. Known failure since the fix
-// 60b0906 (README, Known problems): 1.079 % RMS (81 631 steps, 385 with reflections left out);
+// 60b0906 (README, "Known problems"): 1.079 % RMS (81 631 steps, 385 with reflections left out);
 // the difference is the net force of the u div du and TIC terms, which do not conserve momentum.
 TEST(LongPhysicsForce, WallForceMatchesMomentumBalanceN20) {
   const ForceCheck f = force_check(20, 2.0);
