@@ -104,6 +104,10 @@ void NeighbourList::build(const CellGrid& grid, const double* x, const double* y
 void NeighbourList::filter(const NeighbourList& cand, const double* x, const double* y,
                            std::size_t nf, double radius) {
   const double r2max = radius * radius;
+  const auto within = [=](std::size_t i, std::uint32_t j) {
+    const double rx = x[i] - x[j], ry = y[i] - y[j];
+    return rx * rx + ry * ry < r2max;
+  };
   count_.resize(nf);
   fluid_count_.resize(nf);
   // the capacity of the filtered lists is their own (they are some 20 % shorter than the
@@ -117,10 +121,7 @@ void NeighbourList::filter(const NeighbourList& cand, const double* x, const dou
     for (std::size_t i = 0; i < nf; ++i) {
       const std::uint32_t* in = cand.of(i);
       std::uint32_t k = 0;
-      for (std::uint32_t c = 0; c < cand.count(i); ++c) {
-        const double rx = x[i] - x[in[c]], ry = y[i] - y[in[c]];
-        k += rx * rx + ry * ry < r2max ? 1u : 0u;
-      }
+      for (std::uint32_t c = 0; c < cand.count(i); ++c) k += within(i, in[c]) ? 1u : 0u;
       longest = std::max(longest, k);
     }
     capacity_ = std::min(cand.capacity_ + 1, static_cast<std::size_t>(longest) + kSlack);
@@ -130,7 +131,6 @@ void NeighbourList::filter(const NeighbourList& cand, const double* x, const dou
     std::uint32_t longest = 0;
 #pragma omp parallel for schedule(static) reduction(max : longest)
     for (std::size_t i = 0; i < nf; ++i) {
-      const double xi = x[i], yi = y[i];
       const std::uint32_t* in = cand.of(i);
       std::uint32_t* out = index_.data() + i * capacity_;
       const std::uint32_t nfl = cand.fluid_count(i), cnt = cand.count(i);
@@ -139,9 +139,8 @@ void NeighbourList::filter(const NeighbourList& cand, const double* x, const dou
       for (std::uint32_t c = 0; c < cnt; ++c) {
         if (c == nfl) fluid_count_[i] = k;
         const std::uint32_t j = in[c];
-        const double rx = xi - x[j], ry = yi - y[j];
         out[std::min(k, last)] = j;  // kept only if within the radius (branch-free compaction)
-        k += rx * rx + ry * ry < r2max ? 1u : 0u;
+        k += within(i, j) ? 1u : 0u;
       }
       if (nfl == cnt) fluid_count_[i] = k;
       count_[i] = k;

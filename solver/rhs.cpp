@@ -475,23 +475,6 @@ StageTotals Rhs::pass_main(const double* m, std::size_t nf, Derivatives& d) {
   const double K_rho_Cs2 = turb ? K * rho0 * Cs2 : 0.0;
   const double udiv = shift && phys_.u_div_du ? 1.0 : 0.0;
   const double coincident2 = 1e-24 * phys_.h * phys_.h;  // as pair_geometry
-  const double* __restrict px = px_.data();
-  const double* __restrict py = py_.data();
-  const double* __restrict pu = pu_.data();
-  const double* __restrict pv = pv_.data();
-  const double* __restrict puv = puv_.data();
-  const double* __restrict pvv = pvv_.data();
-  const double* __restrict prho = prho_.data();
-  const double* __restrict pp = pp_.data();
-  const double* __restrict pV = pV_.data();
-  const double* __restrict pgx = pgx_.data();
-  const double* __restrict pgy = pgy_.data();
-  const double* __restrict pgx1 = pgx1_.data();
-  const double* __restrict pgy1 = pgy1_.data();
-  const double* __restrict pnD = pnD_.data();
-  const double* __restrict pdux = pdux_.data();
-  const double* __restrict pduy = pduy_.data();
-  const double* __restrict pdp1 = pdp1_.data();
   double max_speed = 0, max_nuT = 0, max_rate = 0;
 #pragma omp parallel for schedule(static) reduction(max : max_speed, max_nuT, max_rate)
   for (std::size_t b = 0; b < nblocks; ++b) {
@@ -519,8 +502,8 @@ StageTotals Rhs::pass_main(const double* m, std::size_t nf, Derivatives& d) {
       // the pairs k0 <= k < k1 of i; the wall terms only where j is a ghost (the neighbour list
       // holds the fluid neighbours first, then the ghosts). One vectorised loop (omp simd: each
       // sum runs lane by lane in an order fixed by the list alone). Every term carries grad W,
-      // so a candidate beyond the support, or a coincident point (F = 0 there, as grad W),
-      // adds exactly zero. Switched-off terms are computed with zero coefficients (their
+      // so a coincident point (F = 0 there, as grad W; the padding lanes take i itself) adds
+      // exactly zero. Switched-off terms are computed with zero coefficients (their
       // inputs are zero: du = 0 without shifting, dp_g = 0 without the hydrostatic correction).
       const std::uint32_t* nb = nbr_.of(i);
       const std::uint32_t self = static_cast<std::uint32_t>(i);
@@ -530,14 +513,18 @@ StageTotals Rhs::pass_main(const double* m, std::size_t nf, Derivatives& d) {
                                    double (*__restrict a)[kLanes]) __attribute__((always_inline)) {
         constexpr bool kGhost = decltype(ghost)::value;
         // the arrays as locals of this loop (not captures), so that their loads are gathers
-        const double *__restrict x = px, *__restrict y = py, *__restrict u = pu, *__restrict v = pv;
-        const double *__restrict rho = prho, *__restrict p = pp, *__restrict V = pV;
-        const double *__restrict gx = pgx, *__restrict gy = pgy, *__restrict nD = pnD;
-        const double *__restrict gx1 = pgx1, *__restrict gy1 = pgy1, *__restrict dp = pdp1;
-        const double *__restrict dux = pdux, *__restrict duy = pduy;
+        const double *__restrict x = px_.data(), *__restrict y = py_.data();
+        const double *__restrict u = pu_.data(), *__restrict v = pv_.data();
+        const double *__restrict rho = prho_.data(), *__restrict p = pp_.data();
+        const double *__restrict V = pV_.data(), *__restrict nD = pnD_.data();
+        const double *__restrict gx = pgx_.data(), *__restrict gy = pgy_.data();
+        const double *__restrict gx1 = pgx1_.data(), *__restrict gy1 = pgy1_.data();
+        const double *__restrict dux = pdux_.data(), *__restrict duy = pduy_.data();
+        const double* __restrict dp = pdp1_.data();
         const WendlandC2 ker = kernel_;
-        const double* __restrict vxv = kGhost ? puv : pu;  // a ghost's velocity for viscosity
-        const double* __restrict vyv = kGhost ? pvv : pv;
+        // a ghost's velocity for viscosity
+        const double* __restrict vxv = kGhost ? puv_.data() : pu_.data();
+        const double* __restrict vyv = kGhost ? pvv_.data() : pv_.data();
         lane_loop(nb, k0, k1, self, [=](std::size_t l, std::uint32_t j)
                                         __attribute__((always_inline)) {
           terms::Pair q;

@@ -71,8 +71,25 @@ class CliTest : public ::testing::Test {
 
   /// Runs `prefix exe args` in tmp_ with stdout/stderr captured.
   Result run(const std::string& args, const std::string& prefix = "") {
-    const std::string cmd = "cd '" + tmp_.string() + "' && " + prefix + "'" + kExe + "' " + args +
-                            " >stdout.txt 2>stderr.txt";
+    return shell("cd '" + tmp_.string() + "' && " + prefix + "'" + kExe + "' " + args +
+                 " >stdout.txt 2>stderr.txt");
+  }
+
+  /// Starts slosh-study ARGS in the background, waits (up to 60 s) until the shell test
+  /// `ready` holds in the temporary folder (a state of the run, not a delay: a fixed delay was
+  /// too short on a loaded machine), runs the shell commands `kills` on its pid $p, and waits.
+  Result run_then_signal(const std::string& args, const std::string& ready,
+                         const std::string& kills) {
+    const std::string cmd = "cd '" + tmp_.string() + "' && ('" + kExe + "' " + args +
+                            " >stdout.txt 2>stderr.txt & p=$!;"
+                            " for i in $(seq 1200); do " + ready + " && break; sleep 0.05; done; " +
+                            kills + "; wait $p)";
+    return shell(cmd);
+  }
+
+  /// Runs a shell command that writes tmp_/stdout.txt and stderr.txt; its exit code (-1 if it
+  /// did not exit) and those files.
+  Result shell(const std::string& cmd) {
     const int status = std::system(cmd.c_str());
     Result r;
     r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -382,16 +399,8 @@ TEST_F(CliTest, SignalStopsTheRunWithACheckpointAndItContinues) {
   // fixed delay was too short on a loaded machine). The checkpoint continues to 0.2 T, an
   // output time of both runs, and ends in the bits of a run of 0.2 T from the start.
   const std::string args = "run water-forced --N 16 --quiet";
-  const std::string cmd = "cd '" + tmp_.string() + "' && ('" + kExe + "' " + args +
-                          " --periods 3 --threads 1 --checkpoint-every 0.2 --out s"
-                          " >stdout.txt 2>stderr.txt & p=$!;"
-                          " for i in $(seq 1200); do [ -f s/checkpoint.bin ] && break; sleep 0.05;"
-                          " done; kill -TERM $p; wait $p)";
-  const int status = std::system(cmd.c_str());
-  ASSERT_TRUE(WIFEXITED(status));
-  Result s;
-  s.code = WEXITSTATUS(status);
-  s.err = slurp(tmp_ / "stderr.txt");
+  const Result s = run_then_signal(args + " --periods 3 --threads 1 --checkpoint-every 0.2 --out s",
+                                   "[ -f s/checkpoint.bin ]", "kill -TERM $p");
   ASSERT_EQ(s.code, 128 + 15) << s.err;
   EXPECT_NE(s.err.find("checkpoint"), std::string::npos) << s.err;
   EXPECT_NE(s.err.find("rerun the same command"), std::string::npos) << s.err;
@@ -441,19 +450,14 @@ TEST_F(CliTest, RepeatedSignalWithinASecondIsOneRequest) {
   // comes (the old SA_RESETHAND handler then died of the second in about half the tries here).
   // The signals go once the run has made its output folder (after the handlers are installed;
   // a fixed delay of 0.7 s was too short on a loaded machine: the default action killed it).
-  const std::string cmd = "cd '" + tmp_.string() + "' && ('" + kExe +
-                          "' run water-forced --N 16 --quiet --threads 1 --periods 3 --out t"
-                          " >stdout.txt 2>stderr.txt & p=$!;"
-                          " for i in $(seq 1200); do [ -d t ] && break; sleep 0.05; done;"
-                          " kill -TERM $p; kill -HUP $p 2>/dev/null; wait $p)";
-  const int status = std::system(cmd.c_str());
-  ASSERT_TRUE(WIFEXITED(status));
-  const std::string err = slurp(tmp_ / "stderr.txt");
+  const Result r = run_then_signal("run water-forced --N 16 --quiet --threads 1 --periods 3 --out t",
+                                   "[ -d t ]", "kill -TERM $p; kill -HUP $p 2>/dev/null");
+  const std::string& err = r.err;
   // The first signal delivered is the request. Usually SIGTERM; when both are pending at once
   // (the process was descheduled between the two kills, as on a loaded machine), the kernel
   // delivers the lower-numbered SIGHUP first. Either way the exit code and the message name
   // the same one signal, and the second did not end the run before its checkpoint.
-  const int code = WEXITSTATUS(status);
+  const int code = r.code;
   ASSERT_TRUE(code == 128 + 15 || code == 128 + 1) << code << ": " << err;
   EXPECT_NE(err.find("signal " + std::to_string(code - 128) + ":"), std::string::npos) << err;
   EXPECT_TRUE(fs::exists(tmp_ / "t" / "checkpoint.bin"));
