@@ -79,6 +79,10 @@ std::vector<CaseKeySpec> make_specs() {
        "lambda below which a particle is on the free surface (delta u = 0)"},
       {"numerics.fs_lambda_layer", "-", any, le(1), "> numerics.fs_lambda_surface", {}, "",
        "lambda below which a particle is in the surface layer (tangential delta u only)"},
+      {"numerics.fs_blend", "-", ge(0), any,
+       "<= numerics.fs_lambda_layer - numerics.fs_lambda_surface", {}, "",
+       "width in lambda of the smooth (C2) ramps that replace the two surface switches of delta u, "
+       "centred on the thresholds; 0: the sharp classes"},
       {"numerics.tensile_control", "", any, any, "", {}, "",
        "tensile-instability control of Sun et al. (2018) for interior particles in tension"},
       {"numerics.wall_reflection", "", any, any, "", {}, "",

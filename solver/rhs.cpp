@@ -60,6 +60,7 @@ Physics Physics::from_case(const Case& c) {
   ph.shift_U = c.numerics.shift_U > 0.0 ? c.numerics.shift_U
                                         : 2.0 * std::numbers::pi * c.motion.A * c.motion.f;
   ph.shift_cap = c.numerics.shift_cap;
+  ph.fs_blend = c.numerics.fs_blend;
   // A doubly periodic box has no free surface: a small lambda there can only be lattice disorder,
   // where the surface rules (du = 0, or its tangential part only) would switch the shifting off
   // exactly where it is needed. Every particle is interior (the thresholds are not used).
@@ -342,7 +343,13 @@ void Rhs::pass_renormalisation(std::size_t nf) {
 //   lambda_surface <= lambda_i < lambda_layer:   du_i = (I - n_i (x) n_i) du*_i,
 //                                                n_i = <grad lambda>_i / |<grad lambda>_i|,
 //   otherwise                                    du_i = du*_i,
-// then |du_i| <= shift_cap U_max (Antuono et al., Comput. Fluids 216, 2021). The doubly periodic
+// then |du_i| <= shift_cap U_max (Antuono et al., Comput. Fluids 216, 2021).
+// With fs_blend > 0 the two switches are smooth ramps of the stage's own lambda, centred on
+// the thresholds: du_i = a (du*_i - (1 - b)(du*_i . n_i) n_i), a = S((lam - lambda_surface) /
+// fs_blend + 1/2), b = S((lam - lambda_layer) / fs_blend + 1/2), S the C2 smooth step. A jump of du between
+// two steps (a particle crossing a threshold) is a jump of the continuity equation's
+// grid-scale density source; the stiff density diffusion answers it with a transient that
+// an implicit stage resolves only to its stage order (docs/numerics.md, "Smooth shifting"). The doubly periodic
 // box has no free surface and no surface classes (Physics::from_case).
 // The prefactor is the velocity form of Sun et al. (2019) as MODEL.md gives it; the position
 // shift of Sun et al. (2017), -CFL Ma (2h)^2 S_i per step, read as a velocity with
@@ -383,10 +390,19 @@ void Rhs::pass_shifting(std::size_t nf) {
   for (std::size_t i = 0; i < nf; ++i) {
     const double lam = plam_[i];
     double dux = pref * pdux_[i], duy = pref * pduy_[i];  // the raw sum of pass 1
-    const int fs = (class_[i] >> 1) & 3;
-    if (fs == 2) {
+    // whole factor a (0 on the surface) and share b of the normal part (0 in the layer)
+    double a = 1.0, b = 1.0;
+    if (phys_.fs_blend > 0.0) {
+      a = terms::smooth_step((lam - phys_.lambda_surface) / phys_.fs_blend + 0.5);
+      b = terms::smooth_step((lam - phys_.lambda_layer) / phys_.fs_blend + 0.5);
+    } else {
+      const int fs = (class_[i] >> 1) & 3;
+      a = fs == 2 ? 0.0 : 1.0;
+      b = fs == 0 ? 1.0 : 0.0;
+    }
+    if (a == 0.0) {
       dux = duy = 0.0;
-    } else if (fs == 1) {
+    } else if (b < 1.0) {
       double gx = 0, gy = 0;
       const double xi = px_[i], yi = py_[i];
       const std::uint32_t* nb = nbr_.of(i);
@@ -404,9 +420,9 @@ void Rhs::pass_shifting(std::size_t nf) {
       const double nn = std::sqrt(nx * nx + ny * ny);
       if (nn > 0.0) {
         const double ex = nx / nn, ey = ny / nn;
-        const double dn = dux * ex + duy * ey;
-        dux -= dn * ex;
-        duy -= dn * ey;
+        const double dn = (1.0 - b) * (dux * ex + duy * ey);
+        dux = a * (dux - dn * ex);
+        duy = a * (duy - dn * ey);
       } else {
         dux = duy = 0.0;
       }

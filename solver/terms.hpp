@@ -7,6 +7,7 @@
 // Conventions: r_ij = r_i - r_j, grad_i W_ij = F(r) r_ij = (fx, fy), V_j = m_j / rho_j,
 // x_ji = x_j - x_i for any quantity.
 #pragma once
+#include <cmath>
 
 namespace slosh::terms {
 
@@ -98,6 +99,13 @@ inline Vec viscous(const Pair& q, double K_mu, double u_ijx, double u_ijy) {
 // Harmonic mean 2 a b / (a + b); zero when a + b is zero (MODEL.md section 3).
 // Written with selects only (no division by zero even in a lane that is discarded), so that
 // the pair loops vectorise.
+/// The C2 smooth step: 0 for s <= 0, 1 for s >= 1, 6s^5 - 15s^4 + 10s^3 between.
+inline double smooth_step(double s) {
+  if (s <= 0.0) return 0.0;
+  if (s >= 1.0) return 1.0;
+  return s * s * s * (s * (6.0 * s - 15.0) + 10.0);
+}
+
 inline double harmonic_mean(double a, double b) {
   const double s = a + b;
   const double safe = s > 0.0 ? s : 1.0;

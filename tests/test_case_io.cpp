@@ -339,6 +339,12 @@ TEST(CaseErrors, OtherRanges) {
                      {"numerics.neighbour_skin", ">= 0"});
   expect_input_error([] { from_text(R"({"numerics":{"neighbour_skin":1.5}})"); },
                      {"numerics.neighbour_skin"});
+  expect_input_error([] { from_text(R"({"numerics":{"fs_blend":-0.1}})"); },
+                     {"numerics.fs_blend", ">= 0"});
+  expect_input_error([] { from_text(R"({"numerics":{"fs_blend":0.4}})"); },
+                     {"numerics.fs_blend", "fs_lambda_layer - numerics.fs_lambda_surface"});
+  expect_input_error([] { from_text(R"({"numerics":{"fs_blend":"wide"}})"); },
+                     {"numerics.fs_blend"});
   expect_input_error([] { from_text(R"({"tank":{"meniscus_angle_deg":90}})"); },
                      {"tank.meniscus_angle_deg"});
   expect_input_error([] { from_text(R"({"tank":{"vortex_U":1}})"); },

@@ -13,6 +13,7 @@
 #include "kernel.hpp"
 #include "particles.hpp"
 #include "rhs.hpp"
+#include "terms.hpp"
 
 namespace slosh {
 namespace {
@@ -283,6 +284,116 @@ TEST(ShiftingFreeSurface, ZeroOnSurfaceTangentialInLayer) {
   EXPECT_GT(nonzero_layer, layer / 2);
   EXPECT_GT(inside, static_cast<int>(nf / 2));
   for (std::size_t i = nf - 3; i < nf; ++i) EXPECT_LT(lam[i], ph.lambda_surface);
+}
+
+TEST(ShiftingSmooth, StepIsC2AndBounded) {
+  EXPECT_EQ(terms::smooth_step(-0.1), 0.0);
+  EXPECT_EQ(terms::smooth_step(0.0), 0.0);
+  EXPECT_EQ(terms::smooth_step(1.0), 1.0);
+  EXPECT_EQ(terms::smooth_step(1.3), 1.0);
+  EXPECT_DOUBLE_EQ(terms::smooth_step(0.5), 0.5);
+  // slope and curvature vanish at both ends (C2): one-sided differences
+  const double e = 1e-4;
+  EXPECT_LT(terms::smooth_step(e) / e, 1e-6);
+  EXPECT_LT((1.0 - terms::smooth_step(1.0 - e)) / e, 1e-6);
+  EXPECT_LT(std::abs(terms::smooth_step(2 * e) - 2 * terms::smooth_step(e)) / (e * e), 1e-2);
+  double prev = 0.0;
+  for (int k = 1; k <= 1000; ++k) {  // increasing, symmetric about 1/2
+    const double s = k / 1000.0, v = terms::smooth_step(s);
+    EXPECT_GT(v, prev) << s;
+    EXPECT_NEAR(v + terms::smooth_step(1.0 - s), 1.0, 1e-14) << s;
+    prev = v;
+  }
+}
+
+// With numerics.fs_blend the surface switches are ramps of lambda: du = a (du* - (1 - b)
+// (du*.n) n), then capped as the sharp one. Checked against a brute-force du* and n for every
+// particle of a noisy tank with a splash, and equal to the sharp classes' du bit for bit away
+// from the ramps.
+TEST(ShiftingSmooth, RampsFollowTheirFormulaAndAgreeWithTheClassesAwayFromThem) {
+  Case c;  // tank L = 0.1, H = 0.03
+  c.numerics.N = 30;
+  c.ensemble.noise = 0.05;
+  c.motion.law = MotionLawKind::None;
+  Particles p = initial_particles(c, Physics::from_case(c).dr, 5);
+  for (int k = 0; k < 3; ++k) {  // a splash
+    p.x.push_back(0.03 + 0.02 * k);
+    p.y.push_back(c.tank.fill_height + 0.004 + 0.001 * k);
+    p.u.push_back(0.0);
+    p.v.push_back(0.0);
+    p.rho.push_back(c.fluid.rho0);
+    p.m.push_back(p.m[0]);
+    p.id.push_back(static_cast<std::int64_t>(p.id.size()));
+  }
+  const std::size_t nf = p.size();
+  Case sharp_case = c, smooth_case = c;
+  smooth_case.numerics.fs_blend = 0.1;
+  const Physics ph = Physics::from_case(smooth_case);
+  Rhs sharp(Physics::from_case(sharp_case)), smooth(ph);
+  Derivatives d;
+  sharp.evaluate(p.x.data(), p.y.data(), p.u.data(), p.v.data(), p.rho.data(), p.m.data(), nf, d);
+  smooth.evaluate(p.x.data(), p.y.data(), p.u.data(), p.v.data(), p.rho.data(), p.m.data(), nf,
+                  d);
+  const auto& lam = smooth.lambda();
+  const auto& px = smooth.point_x();
+  const auto& py = smooth.point_y();
+  const auto& gh = smooth.ghosts();
+  std::vector<double> V(px.size()), lam_pts(px.size());
+  for (std::size_t i = 0; i < nf; ++i) {
+    V[i] = p.m[i] / p.rho[i];
+    lam_pts[i] = lam[i];
+  }
+  for (std::size_t k = 0; k < gh.size(); ++k) {
+    V[nf + k] = V[gh.src[k]];
+    lam_pts[nf + k] = lam[gh.src[k]];
+  }
+  std::vector<double> glx, gly;
+  smooth.renormalised_gradient(lam_pts, nf, glx, gly);
+  const WendlandC2 kern(ph.h);
+  const double W0 = kern.W(ph.dr), cap = ph.shift_cap * ph.shift_U;
+  int ramp_surface = 0, ramp_layer = 0, same = 0;
+  for (std::size_t i = 0; i < nf; ++i) {
+    double sx = 0, sy = 0, sabs = 0;
+    for (std::size_t j = 0; j < px.size(); ++j) {
+      if (j == i) continue;
+      const double rx = px[i] - px[j], ry = py[i] - py[j];
+      const double r = std::hypot(rx, ry);
+      if (r >= kern.support()) continue;
+      const double fac = 1.0 + ph.shift_R * std::pow(kern.W(r) / W0, ph.shift_n);
+      sx += fac * kern.F(r) * rx * V[j];
+      sy += fac * kern.F(r) * ry * V[j];
+      sabs += fac * std::abs(kern.F(r)) * r * V[j];
+    }
+    double ex = -2.0 * ph.h * ph.shift_U * sx, ey = -2.0 * ph.h * ph.shift_U * sy;
+    const double a = terms::smooth_step((lam[i] - ph.lambda_surface) / ph.fs_blend + 0.5);
+    const double b = terms::smooth_step((lam[i] - ph.lambda_layer) / ph.fs_blend + 0.5);
+    if (b < 1.0 && a > 0.0) {
+      const double nn = std::hypot(glx[i], gly[i]);
+      ASSERT_GT(nn, 0.0) << "particle " << i;
+      const double nx = glx[i] / nn, ny = gly[i] / nn, dn = (1.0 - b) * (ex * nx + ey * ny);
+      ex -= dn * nx;
+      ey -= dn * ny;
+    }
+    ex *= a;
+    ey *= a;
+    const double mag = std::hypot(ex, ey), f = mag > cap ? cap / mag : 1.0;
+    const double tol = 1e-10 * 2.0 * ph.h * ph.shift_U * sabs;
+    EXPECT_NEAR(smooth.shift_x()[i], f * ex, tol) << "particle " << i << " lambda " << lam[i];
+    EXPECT_NEAR(smooth.shift_y()[i], f * ey, tol) << "particle " << i << " lambda " << lam[i];
+    EXPECT_LE(std::hypot(smooth.shift_x()[i], smooth.shift_y()[i]), cap * (1 + 1e-12));
+    if (a > 0.0 && a < 1.0) ++ramp_surface;
+    if (b > 0.0 && b < 1.0) ++ramp_layer;
+    const bool away = std::abs(lam[i] - ph.lambda_surface) > 0.5 * ph.fs_blend &&
+                      std::abs(lam[i] - ph.lambda_layer) > 0.5 * ph.fs_blend;
+    if (away) {
+      ++same;
+      EXPECT_EQ(smooth.shift_x()[i], sharp.shift_x()[i]) << "particle " << i;
+      EXPECT_EQ(smooth.shift_y()[i], sharp.shift_y()[i]) << "particle " << i;
+    }
+  }
+  EXPECT_GT(ramp_layer, 10);
+  EXPECT_GT(ramp_surface, 0);
+  EXPECT_GT(same, static_cast<int>(nf / 2));
 }
 
 }  // namespace
