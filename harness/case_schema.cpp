@@ -106,7 +106,7 @@ std::vector<CaseKeySpec> make_specs() {
       {"numerics.visc_factor", "-", gt(0), any, "", {}, "",
        "viscous limit dt <= visc_factor h^2 / (nu + max nu_T)"},
       {"numerics.delta_factor", "-", gt(0), any, "", {}, "",
-       "RK4: density-diffusion limit dt <= delta_factor / max_i sum_j delta_ij F_ij V_j ([numerics.md](numerics.md#time-step-of-rk4))"},
+       "RK4: density-diffusion limit dt <= delta_factor / max_i sum_j delta_ij F_ij V_j ([numerics.md](numerics.md#time-step-of-rk4)); IMEX: the shortest step of the step-size control ([numerics.md](numerics.md#step-size-control))"},
       {"numerics.force_factor", "-", gt(0), any, "", {}, "",
        "body-force limit dt <= force_factor sqrt(h / max|f|)"},
       {"numerics.dt_fixed", "s", ge(0), any, "", {}, "",

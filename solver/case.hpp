@@ -68,7 +68,8 @@ struct NumericsParams {
   double error_per_period = 1e-4;
   double cfl = 1.5;              // acoustic limit dt <= cfl h / (c0 + max|u|)
   double visc_factor = 0.125;    // viscous limit dt <= visc_factor h^2 / (nu + max nu_T)
-  double delta_factor = 0.5;     // RK4 only: density-diffusion limit dt <= delta_factor / max_i sum_j delta_ij |F_ij| V_j
+  double delta_factor = 0.5;     // RK4: density-diffusion limit dt <= delta_factor / max_i sum_j delta_ij |F_ij| V_j;
+                                 // IMEX: the step-size control's shortest step, the same expression
                                  // (0.7: the largest value the energy check accepts; docs/numerics.md, "Time step of RK4")
   double force_factor = 0.25;    // body-force limit dt <= force_factor sqrt(h / max|f|)
   double dt_fixed = 0;           // > 0: fixed time step (s), for convergence tests of the integrator

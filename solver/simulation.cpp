@@ -518,7 +518,19 @@ double Simulation::step_ark(double t_limit) {
   StageResult s = s0;
   double dt = 0;
   while (true) {  // until the step-size control accepts the step
-    dt = choose_dt(s0, t_limit, dt_err_ > 0.0 ? dt_err_ : std::numeric_limits<double>::infinity());
+    // The control's shortest step is the one RK4 would take here (its density-diffusion limit,
+    // delta_factor / max rate): a step that short is accepted whatever its estimate. In a
+    // roof impact the estimate can stay above the budget while dt falls 100-fold (measured:
+    // water-forced N = 20, two of four seeded members stopped with a collapsed step at
+    // t/T 1.18 and 1.36, their residuals 5e-5 and 2.5e-4 of dE); the balance check after every
+    // step still guards the result.
+    const double floor_dt = s0.tot.max_delta_rate > 0.0
+                                ? case_.numerics.delta_factor / s0.tot.max_delta_rate
+                                : std::numeric_limits<double>::infinity();
+    const double rk4_dt = std::min(adaptive_dt(s0), floor_dt);
+    dt = choose_dt(s0, t_limit,
+                   dt_err_ > 0.0 ? std::max(dt_err_, floor_dt)
+                                 : std::numeric_limits<double>::infinity());
     std::fill(accI, accI + NI, 0.0);
     accFy = accFtic = accFud = 0.0;
     double errQ = 0.0;  // sum_s (b_s - d_s) of the residual rate (the quadrature part)
@@ -608,7 +620,7 @@ double Simulation::step_ark(double t_limit) {
     const double ratio = err / (control * dE_ * dt / T_);
     const double fac = ratio > 0.0 ? std::pow(0.5 / ratio, 1.0 / A.embedded_order) : 1.5;
     dt_err_ = dt * std::clamp(fac, 0.2, 1.5);
-    if (ratio <= 4.0) break;
+    if (ratio <= 4.0 || dt <= rk4_dt) break;
     ++rejected_steps_;
   }
   acoustic_steps_ += dt * (phys_.c0 + s0.tot.max_speed) / (case_.numerics.cfl * phys_.h);

@@ -357,17 +357,35 @@ TEST(ImexRun, CoupledRunPassesTheBalance) {
 // A step whose estimated error exceeds the budget is redone: with a budget 100 times smaller
 // than the default the control must reject steps and shorten them, and the balance closes
 // more tightly than with the default.
-TEST(ImexRun, StepSizeControlRejectsAndShortens) {
+TEST(ImexRun, StepSizeControlShortensTheStep) {
   Case loose = imex_case(Integrator::ARK4, 10, 0.3);
+  loose.numerics.delta_factor = 1e-4;  // the control's shortest step far below RK4's
   Case tight = loose;
   tight.numerics.error_per_period = 1e-6;
   Simulation a(loose, 5), b(tight, 5);
   const RunResult ra = a.run(), rb = b.run();
   ASSERT_EQ(ra.status, RunStatus::Ok) << ra.message;
   ASSERT_EQ(rb.status, RunStatus::Ok) << rb.message;
-  EXPECT_GT(b.steps(), a.steps());
-  EXPECT_GT(b.rejected_steps(), 0);
+  EXPECT_GT(b.steps(), a.steps() + a.steps() / 2);
   EXPECT_LT(rb.max_abs_residual_over_dE, ra.max_abs_residual_over_dE);
+}
+
+// The control never shortens a step below the one RK4 would take (its density-diffusion
+// limit): with a budget no step can meet, the run goes on at that step instead of stopping
+// with a collapsed time step, and takes no more steps than RK4 over the same window.
+TEST(ImexRun, StepSizeControlStopsAtTheRk4Step) {
+  Case c = imex_case(Integrator::ARK4, 10, 0.7);
+  c.numerics.error_per_period = 1e-14;
+  Case rk4 = c;
+  rk4.numerics.integrator = Integrator::RK4;
+  Simulation a(c, 3), b(rk4, 3);
+  const RunResult ra = a.run(), rb = b.run();
+  ASSERT_EQ(ra.status, RunStatus::Ok) << ra.message;
+  ASSERT_EQ(rb.status, RunStatus::Ok) << rb.message;
+  const double kappa_rk4 = static_cast<double>(b.steps()) / b.acoustic_steps();
+  ASSERT_GT(kappa_rk4, 1.2) << "the density-diffusion limit should set some of RK4's steps";
+  EXPECT_NEAR(static_cast<double>(a.steps()), static_cast<double>(b.steps()), 0.1 * b.steps());
+  EXPECT_LE(ra.max_abs_residual_over_dE, c.balance.tolerance);
 }
 
 // A solve that does not reach its tolerance stops the run as a divergence that names the
