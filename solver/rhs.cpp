@@ -343,14 +343,15 @@ void Rhs::pass_renormalisation(std::size_t nf) {
 //   lambda_surface <= lambda_i < lambda_layer:   du_i = (I - n_i (x) n_i) du*_i,
 //                                                n_i = <grad lambda>_i / |<grad lambda>_i|,
 //   otherwise                                    du_i = du*_i,
-// then |du_i| <= shift_cap U_max (Antuono et al., Comput. Fluids 216, 2021).
+// then |du_i| <= shift_cap U_max (Antuono et al., Comput. Fluids 216, 2021). The doubly
+// periodic box has no free surface and no surface classes (Physics::from_case).
 // With fs_blend > 0 the two switches are smooth ramps of the stage's own lambda, centred on
-// the thresholds: du_i = a (du*_i - (1 - b)(du*_i . n_i) n_i), a = S((lam - lambda_surface) /
-// fs_blend + 1/2), b = S((lam - lambda_layer) / fs_blend + 1/2), S the C2 smooth step. A jump of du between
-// two steps (a particle crossing a threshold) is a jump of the continuity equation's
-// grid-scale density source; the stiff density diffusion answers it with a transient that
-// an implicit stage resolves only to its stage order (docs/numerics.md, "Smooth shifting"). The doubly periodic
-// box has no free surface and no surface classes (Physics::from_case).
+// the thresholds: du_i = a (du*_i - (1 - b)(du*_i . n_i) n_i), with
+// a = S((lam - lambda_surface) / fs_blend + 1/2), b = S((lam - lambda_layer) / fs_blend + 1/2)
+// and S the C2 smooth step. A jump of du between two steps (a particle crossing a threshold)
+// is a jump of the continuity equation's grid-scale density source; the stiff density
+// diffusion answers it with a transient that an implicit stage resolves only to its stage
+// order (docs/numerics.md, "Smooth surface switches").
 // The prefactor is the velocity form of Sun et al. (2019) as MODEL.md gives it; the position
 // shift of Sun et al. (2017), -CFL Ma (2h)^2 S_i per step, read as a velocity with
 // dt = CFL h / c0, would be twice as strong. Public implementations of the 2019 law use 2h U_max
@@ -421,11 +422,15 @@ void Rhs::pass_shifting(std::size_t nf) {
       if (nn > 0.0) {
         const double ex = nx / nn, ey = ny / nn;
         const double dn = (1.0 - b) * (dux * ex + duy * ey);
-        dux = a * (dux - dn * ex);
-        duy = a * (duy - dn * ey);
+        dux -= dn * ex;
+        duy -= dn * ey;
       } else {
         dux = duy = 0.0;
       }
+    }
+    if (a < 1.0) {  // only on the surface ramp: the sharp classes keep their bits
+      dux *= a;
+      duy *= a;
     }
     const double mag = std::sqrt(dux * dux + duy * duy);
     if (mag > cap) {
