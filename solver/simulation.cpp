@@ -173,11 +173,15 @@ double Simulation::adaptive_dt(const StageResult& s) const {
   // while dt times the largest diagonal stays inside the RK4 stability interval (2.78 on the
   // real axis; Gershgorin). delta_factor is the allowed dt * max_delta_rate. The IMEX schemes
   // integrate the term with an L-stable implicit tableau and have no such limit.
-  if (!ark_ && s.tot.max_delta_rate > 0.0)
-    dt = std::min(dt, nm.delta_factor / s.tot.max_delta_rate);
+  if (!ark_) dt = std::min(dt, delta_limit(s));
   const double f = std::fabs(phys_.g + s.a_tank);
   if (f > 0.0) dt = std::min(dt, nm.force_factor * std::sqrt(h / f));  // body-force limit
   return dt;
+}
+
+double Simulation::delta_limit(const StageResult& s) const {
+  return s.tot.max_delta_rate > 0.0 ? case_.numerics.delta_factor / s.tot.max_delta_rate
+                                    : std::numeric_limits<double>::infinity();
 }
 
 void Simulation::reorder() {
@@ -517,17 +521,14 @@ double Simulation::step_ark(double t_limit) {
   ynew_.resize(nf);
   StageResult s = s0;
   double dt = 0;
+  // The control's shortest step is the one RK4 would take here (its density-diffusion limit):
+  // a step that short is accepted whatever its estimate. In a roof impact the estimate can
+  // stay above the budget while dt falls 100-fold (measured: water-forced N = 20, two of four
+  // seeded members stopped with a collapsed step at t/T 1.18 and 1.36, their residuals 5e-5
+  // and 2.5e-4 of dE); the balance check after every step still guards the result.
+  const double floor_dt = delta_limit(s0);
+  const double rk4_dt = std::min(adaptive_dt(s0), floor_dt);
   while (true) {  // until the step-size control accepts the step
-    // The control's shortest step is the one RK4 would take here (its density-diffusion limit,
-    // delta_factor / max rate): a step that short is accepted whatever its estimate. In a
-    // roof impact the estimate can stay above the budget while dt falls 100-fold (measured:
-    // water-forced N = 20, two of four seeded members stopped with a collapsed step at
-    // t/T 1.18 and 1.36, their residuals 5e-5 and 2.5e-4 of dE); the balance check after every
-    // step still guards the result.
-    const double floor_dt = s0.tot.max_delta_rate > 0.0
-                                ? case_.numerics.delta_factor / s0.tot.max_delta_rate
-                                : std::numeric_limits<double>::infinity();
-    const double rk4_dt = std::min(adaptive_dt(s0), floor_dt);
     dt = choose_dt(s0, t_limit,
                    dt_err_ > 0.0 ? std::max(dt_err_, floor_dt)
                                  : std::numeric_limits<double>::infinity());

@@ -195,6 +195,9 @@ class Simulation {
   // One classifying stage at the current state (the fields and the force of that state).
   StageResult stage_at_current_state();
   double adaptive_dt(const StageResult& s) const;
+  /// RK4's density-diffusion limit delta_factor / max_i sum_j delta_ij |F_ij| V_j (infinite
+  /// where no particle diffuses); for the IMEX schemes the step-size control's shortest step.
+  double delta_limit(const StageResult& s) const;
   void reorder();
   void reflect_at_walls();
   void add_series_row(Series& series);  // and restarts the F_y averaging window

@@ -165,6 +165,44 @@ TEST(ShiftingPeriodic, NoFreeSurfaceClassesInTheBox) {
   EXPECT_EQ(low_shifted, low);
 }
 
+// V_j = m_j / rho_j of every point of the last evaluation: the fluid, then the ghosts (their
+// source's volume).
+std::vector<double> point_volumes(const Rhs& rhs, const Particles& p) {
+  const std::size_t nf = p.size();
+  const auto& g = rhs.ghosts();
+  std::vector<double> V(rhs.point_x().size());
+  for (std::size_t i = 0; i < nf; ++i) V[i] = p.m[i] / p.rho[i];
+  for (std::size_t k = 0; k < g.size(); ++k) V[nf + k] = V[g.src[k]];
+  return V;
+}
+
+// du*_i = -2h U_max sum_j [1 + R (W_ij / W(dr))^n] grad_i W_ij V_j summed over every point
+// (no neighbour list), before the surface rules and the cap; tol: 1e-10 of the sum of the
+// absolute terms.
+struct RawShift {
+  double x, y, tol;
+};
+RawShift brute_force_shift(const Rhs& rhs, std::size_t i, const std::vector<double>& V,
+                           const Physics& ph) {
+  const auto& px = rhs.point_x();
+  const auto& py = rhs.point_y();
+  const WendlandC2 kern(ph.h);
+  const double W0 = kern.W(ph.dr);
+  double sx = 0, sy = 0, sabs = 0;
+  for (std::size_t j = 0; j < px.size(); ++j) {
+    if (j == i) continue;
+    const double rx = px[i] - px[j], ry = py[i] - py[j];
+    const double r = std::hypot(rx, ry);
+    if (r >= kern.support()) continue;
+    const double fac = 1.0 + ph.shift_R * std::pow(kern.W(r) / W0, ph.shift_n);
+    sx += fac * kern.F(r) * rx * V[j];
+    sy += fac * kern.F(r) * ry * V[j];
+    sabs += fac * std::abs(kern.F(r)) * r * V[j];
+  }
+  const double pref = -2.0 * ph.h * ph.shift_U;
+  return {pref * sx, pref * sy, 1e-10 * std::abs(pref) * sabs};
+}
+
 TEST(ShiftingFormula, MatchesBruteForceSumAndCap) {
   // periodic box (every particle inside: lambda ~ 1), then the tank (walls, free surface)
   for (int variant = 0; variant < 2; ++variant) {
@@ -187,31 +225,15 @@ TEST(ShiftingFormula, MatchesBruteForceSumAndCap) {
     rhs.evaluate(p.x.data(), p.y.data(), p.u.data(), p.v.data(), p.rho.data(), p.m.data(),
                  p.size(), d);
     const std::size_t nf = p.size();
-    const auto& px = rhs.point_x();
-    const auto& py = rhs.point_y();
-    const auto& g = rhs.ghosts();
-    std::vector<double> V(px.size());
-    for (std::size_t i = 0; i < nf; ++i) V[i] = p.m[i] / p.rho[i];
-    for (std::size_t k = 0; k < g.size(); ++k) V[nf + k] = V[g.src[k]];
-    const WendlandC2 kern(ph.h);
-    const double W0 = kern.W(ph.dr), cap = ph.shift_cap * ph.shift_U;
+    const std::vector<double> V = point_volumes(rhs, p);
+    const double cap = ph.shift_cap * ph.shift_U;
     int full = 0, capped = 0;
     for (std::size_t i = 0; i < nf; ++i) {
       const double mag = std::hypot(rhs.shift_x()[i], rhs.shift_y()[i]);
       EXPECT_LE(mag, cap * (1 + 1e-12)) << "particle " << i;
       if (rhs.lambda()[i] <= ph.lambda_layer) continue;
-      double sx = 0, sy = 0, sabs = 0;
-      for (std::size_t j = 0; j < px.size(); ++j) {
-        if (j == i) continue;
-        const double rx = px[i] - px[j], ry = py[i] - py[j];
-        const double r = std::hypot(rx, ry);
-        if (r >= kern.support()) continue;
-        const double fac = 1.0 + ph.shift_R * std::pow(kern.W(r) / W0, ph.shift_n);
-        sx += fac * kern.F(r) * rx * V[j];
-        sy += fac * kern.F(r) * ry * V[j];
-        sabs += fac * std::abs(kern.F(r)) * r * V[j];
-      }
-      double ex = -2.0 * ph.h * ph.shift_U * sx, ey = -2.0 * ph.h * ph.shift_U * sy;
+      const RawShift raw = brute_force_shift(rhs, i, V, ph);
+      double ex = raw.x, ey = raw.y;
       const double emag = std::hypot(ex, ey);
       if (emag > cap) {
         ++capped;
@@ -220,7 +242,7 @@ TEST(ShiftingFormula, MatchesBruteForceSumAndCap) {
       } else {
         ++full;
       }
-      const double tol = 1e-10 * 2.0 * ph.h * ph.shift_U * sabs;
+      const double tol = raw.tol;
       EXPECT_NEAR(rhs.shift_x()[i], ex, tol) << "particle " << i << " variant " << variant;
       EXPECT_NEAR(rhs.shift_y()[i], ey, tol) << "particle " << i << " variant " << variant;
     }
@@ -335,36 +357,18 @@ TEST(ShiftingSmooth, RampsFollowTheirFormulaAndAgreeWithTheClassesAwayFromThem) 
   smooth.evaluate(p.x.data(), p.y.data(), p.u.data(), p.v.data(), p.rho.data(), p.m.data(), nf,
                   d);
   const auto& lam = smooth.lambda();
-  const auto& px = smooth.point_x();
-  const auto& py = smooth.point_y();
   const auto& gh = smooth.ghosts();
-  std::vector<double> V(px.size()), lam_pts(px.size());
-  for (std::size_t i = 0; i < nf; ++i) {
-    V[i] = p.m[i] / p.rho[i];
-    lam_pts[i] = lam[i];
-  }
-  for (std::size_t k = 0; k < gh.size(); ++k) {
-    V[nf + k] = V[gh.src[k]];
-    lam_pts[nf + k] = lam[gh.src[k]];
-  }
+  const std::vector<double> V = point_volumes(smooth, p);
+  std::vector<double> lam_pts(V.size());  // ghosts carry their source's lambda
+  for (std::size_t i = 0; i < nf; ++i) lam_pts[i] = lam[i];
+  for (std::size_t k = 0; k < gh.size(); ++k) lam_pts[nf + k] = lam[gh.src[k]];
   std::vector<double> glx, gly;
   smooth.renormalised_gradient(lam_pts, nf, glx, gly);
-  const WendlandC2 kern(ph.h);
-  const double W0 = kern.W(ph.dr), cap = ph.shift_cap * ph.shift_U;
+  const double cap = ph.shift_cap * ph.shift_U;
   int ramp_surface = 0, ramp_layer = 0, same = 0;
   for (std::size_t i = 0; i < nf; ++i) {
-    double sx = 0, sy = 0, sabs = 0;
-    for (std::size_t j = 0; j < px.size(); ++j) {
-      if (j == i) continue;
-      const double rx = px[i] - px[j], ry = py[i] - py[j];
-      const double r = std::hypot(rx, ry);
-      if (r >= kern.support()) continue;
-      const double fac = 1.0 + ph.shift_R * std::pow(kern.W(r) / W0, ph.shift_n);
-      sx += fac * kern.F(r) * rx * V[j];
-      sy += fac * kern.F(r) * ry * V[j];
-      sabs += fac * std::abs(kern.F(r)) * r * V[j];
-    }
-    double ex = -2.0 * ph.h * ph.shift_U * sx, ey = -2.0 * ph.h * ph.shift_U * sy;
+    const RawShift raw = brute_force_shift(smooth, i, V, ph);
+    double ex = raw.x, ey = raw.y;
     const double a = terms::smooth_step((lam[i] - ph.lambda_surface) / ph.fs_blend + 0.5);
     const double b = terms::smooth_step((lam[i] - ph.lambda_layer) / ph.fs_blend + 0.5);
     if (b < 1.0 && a > 0.0) {
@@ -377,7 +381,7 @@ TEST(ShiftingSmooth, RampsFollowTheirFormulaAndAgreeWithTheClassesAwayFromThem) 
     ex *= a;
     ey *= a;
     const double mag = std::hypot(ex, ey), f = mag > cap ? cap / mag : 1.0;
-    const double tol = 1e-10 * 2.0 * ph.h * ph.shift_U * sabs;
+    const double tol = raw.tol;
     EXPECT_NEAR(smooth.shift_x()[i], f * ex, tol) << "particle " << i << " lambda " << lam[i];
     EXPECT_NEAR(smooth.shift_y()[i], f * ey, tol) << "particle " << i << " lambda " << lam[i];
     EXPECT_LE(std::hypot(smooth.shift_x()[i], smooth.shift_y()[i]), cap * (1 + 1e-12));
