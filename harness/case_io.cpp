@@ -108,6 +108,7 @@ void visit_fields(CaseT& c, Visitor&& v) {
   v("numerics", "shift_n", n.shift_n);
   v("numerics", "shift_U", n.shift_U);
   v("numerics", "shift_cap", n.shift_cap);
+  v("numerics", "shift_cap_knee", n.shift_cap_knee);
   v("numerics", "fs_lambda_surface", n.fs_lambda_surface);
   v("numerics", "fs_lambda_layer", n.fs_lambda_layer);
   v("numerics", "fs_blend", n.fs_blend);
@@ -571,6 +572,8 @@ void validate_case(const Case& c) {
   require(n.shift_n >= 1, "numerics.shift_n", ">= 1", n.shift_n);
   require(n.shift_U >= 0, "numerics.shift_U", ">= 0", n.shift_U);
   require(n.shift_cap > 0, "numerics.shift_cap", "> 0", n.shift_cap);
+  require(n.shift_cap_knee > 0 && n.shift_cap_knee <= 1, "numerics.shift_cap_knee",
+          "> 0 and <= 1", n.shift_cap_knee);
   require(n.fs_lambda_surface > 0, "numerics.fs_lambda_surface", "> 0", n.fs_lambda_surface);
   require(n.fs_lambda_surface < n.fs_lambda_layer, "numerics.fs_lambda_surface",
           "< numerics.fs_lambda_layer (" + num(n.fs_lambda_layer) + ")", n.fs_lambda_surface);

@@ -75,6 +75,9 @@ std::vector<CaseKeySpec> make_specs() {
        "velocity scale U_max of delta u*; 0 is 2 pi A f of the motion"},
       {"numerics.shift_cap", "-", gt(0), any, "", {}, "",
        "|delta u| is capped at shift_cap x U_max"},
+      {"numerics.shift_cap_knee", "-", gt(0), le(1), "", {}, "",
+       "fraction of the cap above which |delta u| bends smoothly (C2, tanh) towards it; "
+       "1: the hard cap"},
       {"numerics.fs_lambda_surface", "-", gt(0), any, "< numerics.fs_lambda_layer", {}, "",
        "lambda below which a particle is on the free surface (delta u = 0)"},
       {"numerics.fs_lambda_layer", "-", any, le(1), "> numerics.fs_lambda_surface", {}, "",

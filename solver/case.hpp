@@ -51,6 +51,7 @@ struct NumericsParams {
   int shift_n = 4;               // exponent n of delta u*
   double shift_U = 0;            // velocity scale U_max of delta u* (m/s); 0 = 2 pi A f of the motion
   double shift_cap = 0.5;        // |delta u| <= shift_cap * U_max
+  double shift_cap_knee = 1;     // soft (C2) cap above shift_cap_knee * cap; 1: hard cap
   double fs_lambda_surface = 0.4;  // lambda below: free-surface particle, delta u = 0
   double fs_lambda_layer = 0.75;   // lambda below: surface layer, tangential delta u only
   double fs_blend = 0;             // width in lambda of smooth surface transitions (0: sharp)

@@ -60,6 +60,7 @@ Physics Physics::from_case(const Case& c) {
   ph.shift_U = c.numerics.shift_U > 0.0 ? c.numerics.shift_U
                                         : 2.0 * std::numbers::pi * c.motion.A * c.motion.f;
   ph.shift_cap = c.numerics.shift_cap;
+  ph.shift_cap_knee = c.numerics.shift_cap_knee;
   ph.fs_blend = c.numerics.fs_blend;
   // A doubly periodic box has no free surface: a small lambda there can only be lattice disorder,
   // where the surface rules (du = 0, or its tangential part only) would switch the shifting off
@@ -343,7 +344,8 @@ void Rhs::pass_renormalisation(std::size_t nf) {
 //   lambda_surface <= lambda_i < lambda_layer:   du_i = (I - n_i (x) n_i) du*_i,
 //                                                n_i = <grad lambda>_i / |<grad lambda>_i|,
 //   otherwise                                    du_i = du*_i,
-// then |du_i| <= shift_cap U_max (Antuono et al., Comput. Fluids 216, 2021). The doubly
+// then |du_i| <= shift_cap U_max (Antuono et al., Comput. Fluids 216, 2021); with
+// shift_cap_knee k < 1 the cap is the C2 soft cap terms::soft_cap from k times it. The doubly
 // periodic box has no free surface and no surface classes (Physics::from_case).
 // With fs_blend > 0 the two switches are smooth ramps of the stage's own lambda, centred on
 // the thresholds: du_i = a (du*_i - (1 - b)(du*_i . n_i) n_i), with
@@ -387,6 +389,7 @@ void Rhs::pass_shifting(std::size_t nf) {
   }
   const double pref = -2.0 * phys_.h * phys_.shift_U;
   const double cap = phys_.shift_cap * phys_.shift_U;
+  const double knee = std::min(phys_.shift_cap_knee, 1.0) * cap;
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < nf; ++i) {
     const double lam = plam_[i];
@@ -433,8 +436,8 @@ void Rhs::pass_shifting(std::size_t nf) {
       duy *= a;
     }
     const double mag = std::sqrt(dux * dux + duy * duy);
-    if (mag > cap) {
-      const double s = cap / mag;
+    if (mag > knee) {  // the hard cap (knee == cap) or the soft cap's bend
+      const double s = terms::soft_cap(mag, cap, phys_.shift_cap_knee) / mag;
       dux *= s;
       duy *= s;
     }

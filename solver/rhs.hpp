@@ -45,6 +45,7 @@ struct Physics {
   int shift_n;
   double shift_U;          // U_max of the shifting velocity
   double shift_cap;        // |delta u| <= shift_cap U_max
+  double shift_cap_knee;   // the cap bends smoothly from this fraction of it (1: hard cap)
   double fs_blend;         // width in lambda of the smooth surface transitions (0: sharp classes)
   double lambda_surface, lambda_layer;
   /// Below this smallest eigenvalue of B the renormalisation is not applied (L = I):

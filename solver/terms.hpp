@@ -106,6 +106,18 @@ inline double smooth_step(double s) {
   return s * s * s * (s * (6.0 * s - 15.0) + 10.0);
 }
 
+/// The soft cap of a magnitude m at c with knee k in (0, 1): m below k c, and above it
+/// k c + (1 - k) c tanh((m - k c) / ((1 - k) c)), which tends to c from below. Value, first
+/// and second derivative are continuous at the knee (tanh(0) = tanh''(0) = 0, tanh'(0) = 1),
+/// so the cap is C2 in m. k >= 1 is the hard cap min(m, c).
+inline double soft_cap(double m, double c, double k) {
+  if (k >= 1.0) return m < c ? m : c;
+  const double m0 = k * c;
+  if (m <= m0) return m;
+  const double w = (1.0 - k) * c;
+  return m0 + w * std::tanh((m - m0) / w);
+}
+
 inline double harmonic_mean(double a, double b) {
   const double s = a + b;
   const double safe = s > 0.0 ? s : 1.0;

@@ -159,7 +159,7 @@ TEST(CaseJson, LayoutAndEnumsAsStrings) {
   // Every field of case.hpp is written: count them per group.
   EXPECT_EQ(j["tank"].size(), 8u);
   EXPECT_EQ(j["fluid"].size(), 6u);
-  EXPECT_EQ(j["numerics"].size(), 33u);
+  EXPECT_EQ(j["numerics"].size(), 34u);
   EXPECT_EQ(j["motion"].size(), 12u);
   EXPECT_EQ(j["time"].size(), 2u);
   EXPECT_EQ(j["ensemble"].size(), 4u);
@@ -339,6 +339,10 @@ TEST(CaseErrors, OtherRanges) {
                      {"numerics.neighbour_skin", ">= 0"});
   expect_input_error([] { from_text(R"({"numerics":{"neighbour_skin":1.5}})"); },
                      {"numerics.neighbour_skin"});
+  expect_input_error([] { from_text(R"({"numerics":{"shift_cap_knee":0}})"); },
+                     {"numerics.shift_cap_knee", "> 0 and <= 1"});
+  expect_input_error([] { from_text(R"({"numerics":{"shift_cap_knee":1.5}})"); },
+                     {"numerics.shift_cap_knee", "> 0 and <= 1"});
   expect_input_error([] { from_text(R"({"numerics":{"fs_blend":-0.1}})"); },
                      {"numerics.fs_blend", ">= 0"});
   expect_input_error([] { from_text(R"({"numerics":{"fs_blend":0.4}})"); },

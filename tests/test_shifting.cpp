@@ -203,6 +203,18 @@ RawShift brute_force_shift(const Rhs& rhs, std::size_t i, const std::vector<doub
   return {pref * sx, pref * sy, 1e-10 * std::abs(pref) * sabs};
 }
 
+// Positions of a periodic box wrapped into it, then one evaluation of the right-hand side.
+void wrap_and_evaluate(Rhs& rhs, const Physics& ph, Particles& p) {
+  if (ph.domain.periodic)
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      p.x[i] = wrap(p.x[i], ph.domain.L);
+      p.y[i] = wrap(p.y[i], ph.domain.D);
+    }
+  Derivatives d;
+  rhs.evaluate(p.x.data(), p.y.data(), p.u.data(), p.v.data(), p.rho.data(), p.m.data(),
+               p.size(), d);
+}
+
 TEST(ShiftingFormula, MatchesBruteForceSumAndCap) {
   // periodic box (every particle inside: lambda ~ 1), then the tank (walls, free surface)
   for (int variant = 0; variant < 2; ++variant) {
@@ -215,15 +227,8 @@ TEST(ShiftingFormula, MatchesBruteForceSumAndCap) {
     }
     const Physics ph = Physics::from_case(c);
     Particles p = initial_particles(c, ph.dr, 77);
-    if (ph.domain.periodic)
-      for (std::size_t i = 0; i < p.size(); ++i) {
-        p.x[i] = wrap(p.x[i], ph.domain.L);
-        p.y[i] = wrap(p.y[i], ph.domain.D);
-      }
     Rhs rhs(ph);
-    Derivatives d;
-    rhs.evaluate(p.x.data(), p.y.data(), p.u.data(), p.v.data(), p.rho.data(), p.m.data(),
-                 p.size(), d);
+    wrap_and_evaluate(rhs, ph, p);
     const std::size_t nf = p.size();
     const std::vector<double> V = point_volumes(rhs, p);
     const double cap = ph.shift_cap * ph.shift_U;
@@ -251,6 +256,60 @@ TEST(ShiftingFormula, MatchesBruteForceSumAndCap) {
       EXPECT_GT(capped, 0) << "the cap is exercised by the noisy box";
     }
   }
+}
+
+// numerics.shift_cap_knee k < 1: |du| bends from k cap towards the cap as a C2 function of the
+// raw |du| and keeps its direction; the noisy periodic box puts particles on the bend.
+TEST(ShiftingFormula, SoftCapBendsTheRawShiftBelowTheCap) {
+  Case c = periodic_case(20, 0.3);
+  c.numerics.shift_cap_knee = 0.5;
+  const Physics ph = Physics::from_case(c);
+  Particles p = initial_particles(c, ph.dr, 77);
+  Rhs rhs(ph);
+  wrap_and_evaluate(rhs, ph, p);
+  const std::vector<double> V = point_volumes(rhs, p);
+  const double cap = ph.shift_cap * ph.shift_U, knee = 0.5 * cap;
+  int bent = 0, above_cap = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const RawShift raw = brute_force_shift(rhs, i, V, ph);
+    const double emag = std::hypot(raw.x, raw.y);
+    const double mag = std::hypot(rhs.shift_x()[i], rhs.shift_y()[i]);
+    EXPECT_LT(mag, cap) << "particle " << i;
+    double f = 1.0;
+    if (emag > knee) {
+      ++bent;
+      if (emag > cap) ++above_cap;
+      f = (knee + (cap - knee) * std::tanh((emag - knee) / (cap - knee))) / emag;
+      EXPECT_LT(mag, emag) << "particle " << i;
+    }
+    EXPECT_NEAR(rhs.shift_x()[i], f * raw.x, raw.tol) << "particle " << i;
+    EXPECT_NEAR(rhs.shift_y()[i], f * raw.y, raw.tol) << "particle " << i;
+  }
+  EXPECT_GT(bent, 0) << "the bend is exercised by the noisy box";
+  EXPECT_GT(above_cap, 0) << "raw shifts beyond the cap are exercised";
+}
+
+TEST(ShiftingSmooth, SoftCapIsC2AtTheKneeAndBelowTheCap) {
+  const double c = 2.0, k = 0.8, m0 = k * c;
+  EXPECT_EQ(terms::soft_cap(0.3, c, k), 0.3);
+  EXPECT_EQ(terms::soft_cap(m0, c, k), m0);
+  EXPECT_EQ(terms::soft_cap(1.5, c, 1.0), 1.5);  // k = 1: the hard cap
+  EXPECT_EQ(terms::soft_cap(2.5, c, 1.0), c);
+  // one-sided differences at the knee, w = (1 - k) c: slope 1 - e^2/(3 w^2), second
+  // difference e^-2 (f(m0 + 2e) - 2 f(m0 + e) + f(m0)) = -2 e / w^2 + O(e^2): curvature 0
+  const double w = (1.0 - k) * c, e = 1e-4;
+  const double up1 = terms::soft_cap(m0 + e, c, k), up2 = terms::soft_cap(m0 + 2 * e, c, k);
+  EXPECT_NEAR((up1 - m0) / e, 1.0, e * e / (w * w));
+  EXPECT_NEAR((up2 - 2 * up1 + m0) / (e * e), 0.0, 3.0 * e / (w * w));
+  double prev = 0.0;
+  for (int n = 1; n <= 500; ++n) {  // increasing, below c, towards c
+    const double m = n * 0.01, v = terms::soft_cap(m, c, k);
+    EXPECT_GT(v, prev) << m;
+    EXPECT_LT(v, c) << m;
+    EXPECT_LE(v, m) << m;
+    prev = v;
+  }
+  EXPECT_GT(terms::soft_cap(5.0, c, k), c * (1 - 1e-6));
 }
 
 TEST(ShiftingFreeSurface, ZeroOnSurfaceTangentialInLayer) {
