@@ -111,7 +111,8 @@ void visit_fields(CaseT& c, Visitor&& v) {
   v("numerics", "shift_cap_knee", n.shift_cap_knee);
   v("numerics", "fs_lambda_surface", n.fs_lambda_surface);
   v("numerics", "fs_lambda_layer", n.fs_lambda_layer);
-  v("numerics", "fs_blend", n.fs_blend);
+  v("numerics", "fs_blend_surface", n.fs_blend_surface);
+  v("numerics", "fs_blend_layer", n.fs_blend_layer);
   v("numerics", "tensile_control", n.tensile_control);
   v("numerics", "wall_reflection", n.wall_reflection);
   v("numerics", "wall_hydrostatic", n.wall_hydrostatic);
@@ -578,11 +579,20 @@ void validate_case(const Case& c) {
   require(n.fs_lambda_surface < n.fs_lambda_layer, "numerics.fs_lambda_surface",
           "< numerics.fs_lambda_layer (" + num(n.fs_lambda_layer) + ")", n.fs_lambda_surface);
   require(n.fs_lambda_layer <= 1, "numerics.fs_lambda_layer", "<= 1", n.fs_lambda_layer);
-  require(n.fs_blend >= 0, "numerics.fs_blend", ">= 0", n.fs_blend);
-  require(n.fs_blend <= n.fs_lambda_layer - n.fs_lambda_surface, "numerics.fs_blend",
-          "<= numerics.fs_lambda_layer - numerics.fs_lambda_surface (" +
-              num(n.fs_lambda_layer - n.fs_lambda_surface) + ")",
-          n.fs_blend);
+  require(n.fs_blend_surface >= 0, "numerics.fs_blend_surface", ">= 0", n.fs_blend_surface);
+  require(n.fs_blend_layer >= 0, "numerics.fs_blend_layer", ">= 0", n.fs_blend_layer);
+  // the two ramps must not overlap: half of each width fits between the thresholds
+  const double gap = n.fs_lambda_layer - n.fs_lambda_surface;
+  require(n.fs_blend_surface / 2 <= gap, "numerics.fs_blend_surface",
+          "<= 2 (numerics.fs_lambda_layer - numerics.fs_lambda_surface) (" + num(2 * gap) +
+              "): the ramp would pass the layer threshold",
+          n.fs_blend_surface);
+  require(n.fs_blend_surface / 2 + n.fs_blend_layer / 2 <= gap, "numerics.fs_blend_layer",
+          "<= 2 (numerics.fs_lambda_layer - numerics.fs_lambda_surface) - "
+          "numerics.fs_blend_surface (" +
+              num(2 * (n.fs_lambda_layer - n.fs_lambda_surface) - n.fs_blend_surface) +
+              "): the ramps would overlap",
+          n.fs_blend_layer);
   require(n.cfl > 0 && n.cfl <= 3, "numerics.cfl", "> 0 and <= 3", n.cfl);
   require(n.visc_factor > 0, "numerics.visc_factor", "> 0", n.visc_factor);
   require(n.implicit_tolerance > 0 && n.implicit_tolerance < 1, "numerics.implicit_tolerance",

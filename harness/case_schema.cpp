@@ -82,10 +82,14 @@ std::vector<CaseKeySpec> make_specs() {
        "lambda below which a particle is on the free surface (delta u = 0)"},
       {"numerics.fs_lambda_layer", "-", any, le(1), "> numerics.fs_lambda_surface", {}, "",
        "lambda below which a particle is in the surface layer (tangential delta u only)"},
-      {"numerics.fs_blend", "-", ge(0), any,
-       "<= numerics.fs_lambda_layer - numerics.fs_lambda_surface", {}, "",
-       "width in lambda of the smooth (C2) ramps that replace the two surface switches of delta u, "
-       "centred on the thresholds; 0: the sharp classes"},
+      {"numerics.fs_blend_surface", "-", ge(0), any,
+       "(fs_blend_surface + fs_blend_layer) / 2 <= fs_lambda_layer - fs_lambda_surface", {}, "",
+       "width in lambda of the smooth (C2) ramp that replaces the free-surface switch of delta u "
+       "(delta u = 0 below fs_lambda_surface), centred on it; 0: the sharp class"},
+      {"numerics.fs_blend_layer", "-", ge(0), any,
+       "(fs_blend_surface + fs_blend_layer) / 2 <= fs_lambda_layer - fs_lambda_surface", {}, "",
+       "width in lambda of the smooth (C2) ramp that replaces the layer switch of delta u "
+       "(tangential delta u only below fs_lambda_layer), centred on it; 0: the sharp class"},
       {"numerics.tensile_control", "", any, any, "", {}, "",
        "tensile-instability control of Sun et al. (2018) for interior particles in tension"},
       {"numerics.wall_reflection", "", any, any, "", {}, "",

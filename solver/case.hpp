@@ -54,7 +54,8 @@ struct NumericsParams {
   double shift_cap_knee = 1;     // soft (C2) cap above shift_cap_knee * cap; 1: hard cap
   double fs_lambda_surface = 0.4;  // lambda below: free-surface particle, delta u = 0
   double fs_lambda_layer = 0.75;   // lambda below: surface layer, tangential delta u only
-  double fs_blend = 0;             // width in lambda of smooth surface transitions (0: sharp)
+  double fs_blend_surface = 0;     // width in lambda of the smooth surface switch (0: sharp)
+  double fs_blend_layer = 0;       // width in lambda of the smooth layer switch (0: sharp)
                                    // (both unused in the periodic box, which has no surface)
   bool wall_reflection = true;   // reflect spray that ends a step just beyond a wall
   bool wall_hydrostatic = true;  // ghost pressure p_s + rho_s f.(x_g - x_s) (Adami et al. 2012)

@@ -61,7 +61,8 @@ Physics Physics::from_case(const Case& c) {
                                         : 2.0 * std::numbers::pi * c.motion.A * c.motion.f;
   ph.shift_cap = c.numerics.shift_cap;
   ph.shift_cap_knee = c.numerics.shift_cap_knee;
-  ph.fs_blend = c.numerics.fs_blend;
+  ph.fs_blend_surface = c.numerics.fs_blend_surface;
+  ph.fs_blend_layer = c.numerics.fs_blend_layer;
   // A doubly periodic box has no free surface: a small lambda there can only be lattice disorder,
   // where the surface rules (du = 0, or its tangential part only) would switch the shifting off
   // exactly where it is needed. Every particle is interior (the thresholds are not used).
@@ -347,11 +348,12 @@ void Rhs::pass_renormalisation(std::size_t nf) {
 // then |du_i| <= shift_cap U_max (Antuono et al., Comput. Fluids 216, 2021); with
 // shift_cap_knee k < 1 the cap is the C2 soft cap terms::soft_cap from k times it. The doubly
 // periodic box has no free surface and no surface classes (Physics::from_case).
-// With fs_blend > 0 the two switches are smooth ramps of the stage's own lambda, centred on
-// the thresholds: du_i = a (du*_i - (1 - b)(du*_i . n_i) n_i), with
-// a = S((lam - lambda_surface) / fs_blend + 1/2), b = S((lam - lambda_layer) / fs_blend + 1/2)
-// and S the C2 smooth step. A jump of du between two steps (a particle crossing a threshold)
-// is a jump of the continuity equation's grid-scale density source; the stiff density
+// With widths w_s = fs_blend_surface > 0 and w_l = fs_blend_layer > 0 the two switches are
+// smooth ramps of the stage's own lambda, centred on the thresholds:
+// du_i = a (du*_i - (1 - b)(du*_i . n_i) n_i), a = S((lam - lambda_surface) / w_s + 1/2),
+// b = S((lam - lambda_layer) / w_l + 1/2), S the C2 smooth step; a width of 0 keeps that
+// switch sharp (a, b from the class). A jump of du between two steps (a particle crossing a
+// threshold) is a jump of the continuity equation's grid-scale density source; the stiff density
 // diffusion answers it with a transient that an implicit stage resolves only to its stage
 // order (docs/numerics.md, "Smooth surface switches").
 // The prefactor is the velocity form of Sun et al. (2019) as MODEL.md gives it; the position
@@ -395,15 +397,12 @@ void Rhs::pass_shifting(std::size_t nf) {
     const double lam = plam_[i];
     double dux = pref * pdux_[i], duy = pref * pduy_[i];  // the raw sum of pass 1
     // whole factor a (0 on the surface) and share b of the normal part (0 in the layer)
-    double a = 1.0, b = 1.0;
-    if (phys_.fs_blend > 0.0) {
-      a = terms::smooth_step((lam - phys_.lambda_surface) / phys_.fs_blend + 0.5);
-      b = terms::smooth_step((lam - phys_.lambda_layer) / phys_.fs_blend + 0.5);
-    } else {
-      const int fs = (class_[i] >> 1) & 3;
-      a = fs == 2 ? 0.0 : 1.0;
-      b = fs == 0 ? 1.0 : 0.0;
-    }
+    const int fs = (class_[i] >> 1) & 3;
+    const double ws = phys_.fs_blend_surface, wl = phys_.fs_blend_layer;
+    const double a = ws > 0.0 ? terms::smooth_step((lam - phys_.lambda_surface) / ws + 0.5)
+                              : (fs == 2 ? 0.0 : 1.0);
+    const double b = wl > 0.0 ? terms::smooth_step((lam - phys_.lambda_layer) / wl + 0.5)
+                              : (fs == 0 ? 1.0 : 0.0);
     if (a == 0.0) {
       dux = duy = 0.0;
     } else if (b < 1.0) {

@@ -46,7 +46,8 @@ struct Physics {
   double shift_U;          // U_max of the shifting velocity
   double shift_cap;        // |delta u| <= shift_cap U_max
   double shift_cap_knee;   // the cap bends smoothly from this fraction of it (1: hard cap)
-  double fs_blend;         // width in lambda of the smooth surface transitions (0: sharp classes)
+  double fs_blend_surface; // width in lambda of the smooth surface switch (0: sharp class)
+  double fs_blend_layer;   // width in lambda of the smooth layer switch (0: sharp class)
   double lambda_surface, lambda_layer;
   /// Below this smallest eigenvalue of B the renormalisation is not applied (L = I):
   /// particles with almost no neighbours on one side (spray) have a near-singular B.

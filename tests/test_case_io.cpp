@@ -159,7 +159,7 @@ TEST(CaseJson, LayoutAndEnumsAsStrings) {
   // Every field of case.hpp is written: count them per group.
   EXPECT_EQ(j["tank"].size(), 8u);
   EXPECT_EQ(j["fluid"].size(), 6u);
-  EXPECT_EQ(j["numerics"].size(), 34u);
+  EXPECT_EQ(j["numerics"].size(), 35u);
   EXPECT_EQ(j["motion"].size(), 12u);
   EXPECT_EQ(j["time"].size(), 2u);
   EXPECT_EQ(j["ensemble"].size(), 4u);
@@ -343,12 +343,19 @@ TEST(CaseErrors, OtherRanges) {
                      {"numerics.shift_cap_knee", "> 0 and <= 1"});
   expect_input_error([] { from_text(R"({"numerics":{"shift_cap_knee":1.5}})"); },
                      {"numerics.shift_cap_knee", "> 0 and <= 1"});
-  expect_input_error([] { from_text(R"({"numerics":{"fs_blend":-0.1}})"); },
-                     {"numerics.fs_blend", ">= 0"});
-  expect_input_error([] { from_text(R"({"numerics":{"fs_blend":0.4}})"); },
-                     {"numerics.fs_blend", "fs_lambda_layer - numerics.fs_lambda_surface"});
-  expect_input_error([] { from_text(R"({"numerics":{"fs_blend":"wide"}})"); },
-                     {"numerics.fs_blend"});
+  expect_input_error([] { from_text(R"({"numerics":{"fs_blend_surface":-0.1}})"); },
+                     {"numerics.fs_blend_surface", ">= 0"});
+  expect_input_error([] { from_text(R"({"numerics":{"fs_blend_layer":-0.1}})"); },
+                     {"numerics.fs_blend_layer", ">= 0"});
+  expect_input_error(
+      [] { from_text(R"({"numerics":{"fs_blend_surface":0.3,"fs_blend_layer":0.41}})"); },
+      {"numerics.fs_blend_layer", "overlap"});
+  expect_input_error([] { from_text(R"({"numerics":{"fs_blend_surface":0.8}})"); },
+                     {"numerics.fs_blend_surface", "layer threshold"});
+  expect_input_error([] { from_text(R"({"numerics":{"fs_blend_layer":"wide"}})"); },
+                     {"numerics.fs_blend_layer"});
+  expect_input_error([] { from_text(R"({"numerics":{"fs_blend":0.1}})"); },
+                     {"numerics.fs_blend"});  // the key of the single width is gone
   expect_input_error([] { from_text(R"({"tank":{"meniscus_angle_deg":90}})"); },
                      {"tank.meniscus_angle_deg"});
   expect_input_error([] { from_text(R"({"tank":{"vortex_U":1}})"); },

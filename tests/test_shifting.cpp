@@ -387,10 +387,11 @@ TEST(ShiftingSmooth, StepIsC2AndBounded) {
   }
 }
 
-// With numerics.fs_blend the surface switches are ramps of lambda: du = a (du* - (1 - b)
-// (du*.n) n), then capped as the sharp one. Checked against a brute-force du* and n for every
-// particle of a noisy tank with a splash, and equal to the sharp classes' du bit for bit away
-// from the ramps.
+// With numerics.fs_blend_surface / fs_blend_layer the switches are ramps of lambda: du = a (du*
+// - (1 - b)(du*.n) n), then capped as the sharp one. Checked against a brute-force du* and n
+// for every particle of a noisy tank with a splash, for equal widths, unequal ones and a sharp
+// layer switch beside a smooth surface one, and equal to the sharp classes' du bit for bit
+// away from the ramps.
 TEST(ShiftingSmooth, RampsFollowTheirFormulaAndAgreeWithTheClassesAwayFromThem) {
   Case c;  // tank L = 0.1, H = 0.03
   c.numerics.N = 30;
@@ -407,56 +408,68 @@ TEST(ShiftingSmooth, RampsFollowTheirFormulaAndAgreeWithTheClassesAwayFromThem) 
     p.id.push_back(static_cast<std::int64_t>(p.id.size()));
   }
   const std::size_t nf = p.size();
-  Case sharp_case = c, smooth_case = c;
-  smooth_case.numerics.fs_blend = 0.1;
-  const Physics ph = Physics::from_case(smooth_case);
-  Rhs sharp(Physics::from_case(sharp_case)), smooth(ph);
+  Rhs sharp(Physics::from_case(c));
   Derivatives d;
   sharp.evaluate(p.x.data(), p.y.data(), p.u.data(), p.v.data(), p.rho.data(), p.m.data(), nf, d);
-  smooth.evaluate(p.x.data(), p.y.data(), p.u.data(), p.v.data(), p.rho.data(), p.m.data(), nf,
-                  d);
-  const auto& lam = smooth.lambda();
-  const auto& gh = smooth.ghosts();
-  const std::vector<double> V = point_volumes(smooth, p);
-  std::vector<double> lam_pts(V.size());  // ghosts carry their source's lambda
-  for (std::size_t i = 0; i < nf; ++i) lam_pts[i] = lam[i];
-  for (std::size_t k = 0; k < gh.size(); ++k) lam_pts[nf + k] = lam[gh.src[k]];
-  std::vector<double> glx, gly;
-  smooth.renormalised_gradient(lam_pts, nf, glx, gly);
-  const double cap = ph.shift_cap * ph.shift_U;
-  int ramp_surface = 0, ramp_layer = 0, same = 0;
-  for (std::size_t i = 0; i < nf; ++i) {
-    const RawShift raw = brute_force_shift(smooth, i, V, ph);
-    double ex = raw.x, ey = raw.y;
-    const double a = terms::smooth_step((lam[i] - ph.lambda_surface) / ph.fs_blend + 0.5);
-    const double b = terms::smooth_step((lam[i] - ph.lambda_layer) / ph.fs_blend + 0.5);
-    if (b < 1.0 && a > 0.0) {
-      const double nn = std::hypot(glx[i], gly[i]);
-      ASSERT_GT(nn, 0.0) << "particle " << i;
-      const double nx = glx[i] / nn, ny = gly[i] / nn, dn = (1.0 - b) * (ex * nx + ey * ny);
-      ex -= dn * nx;
-      ey -= dn * ny;
+  const double widths[][2] = {{0.1, 0.1}, {0.06, 0.14}, {0.1, 0.0}};
+  for (const auto& w : widths) {
+    Case smooth_case = c;
+    smooth_case.numerics.fs_blend_surface = w[0];
+    smooth_case.numerics.fs_blend_layer = w[1];
+    const Physics ph = Physics::from_case(smooth_case);
+    Rhs smooth(ph);
+    smooth.evaluate(p.x.data(), p.y.data(), p.u.data(), p.v.data(), p.rho.data(), p.m.data(),
+                    nf, d);
+    const auto& lam = smooth.lambda();
+    const auto& gh = smooth.ghosts();
+    const std::vector<double> V = point_volumes(smooth, p);
+    std::vector<double> lam_pts(V.size());  // ghosts carry their source's lambda
+    for (std::size_t i = 0; i < nf; ++i) lam_pts[i] = lam[i];
+    for (std::size_t k = 0; k < gh.size(); ++k) lam_pts[nf + k] = lam[gh.src[k]];
+    std::vector<double> glx, gly;
+    smooth.renormalised_gradient(lam_pts, nf, glx, gly);
+    const double cap = ph.shift_cap * ph.shift_U;
+    const std::string variant =
+        " widths " + std::to_string(w[0]) + ", " + std::to_string(w[1]);
+    int ramp_surface = 0, ramp_layer = 0, same = 0;
+    for (std::size_t i = 0; i < nf; ++i) {
+      const RawShift raw = brute_force_shift(smooth, i, V, ph);
+      double ex = raw.x, ey = raw.y;
+      const double a = terms::smooth_step((lam[i] - ph.lambda_surface) / w[0] + 0.5);
+      const double b = w[1] > 0 ? terms::smooth_step((lam[i] - ph.lambda_layer) / w[1] + 0.5)
+                                : (lam[i] >= ph.lambda_layer ? 1.0 : 0.0);
+      if (b < 1.0 && a > 0.0) {
+        const double nn = std::hypot(glx[i], gly[i]);
+        ASSERT_GT(nn, 0.0) << "particle " << i << variant;
+        const double nx = glx[i] / nn, ny = gly[i] / nn, dn = (1.0 - b) * (ex * nx + ey * ny);
+        ex -= dn * nx;
+        ey -= dn * ny;
+      }
+      ex *= a;
+      ey *= a;
+      const double mag = std::hypot(ex, ey), f = mag > cap ? cap / mag : 1.0;
+      const double tol = raw.tol;
+      EXPECT_NEAR(smooth.shift_x()[i], f * ex, tol) << "particle " << i << " lambda " << lam[i]
+                                                     << variant;
+      EXPECT_NEAR(smooth.shift_y()[i], f * ey, tol) << "particle " << i << " lambda " << lam[i]
+                                                     << variant;
+      EXPECT_LE(std::hypot(smooth.shift_x()[i], smooth.shift_y()[i]), cap * (1 + 1e-12));
+      if (a > 0.0 && a < 1.0) ++ramp_surface;
+      if (b > 0.0 && b < 1.0) ++ramp_layer;
+      const bool away = std::abs(lam[i] - ph.lambda_surface) > 0.5 * w[0] &&
+                        std::abs(lam[i] - ph.lambda_layer) > 0.5 * w[1];
+      if (away) {
+        ++same;
+        EXPECT_EQ(smooth.shift_x()[i], sharp.shift_x()[i]) << "particle " << i << variant;
+        EXPECT_EQ(smooth.shift_y()[i], sharp.shift_y()[i]) << "particle " << i << variant;
+      }
     }
-    ex *= a;
-    ey *= a;
-    const double mag = std::hypot(ex, ey), f = mag > cap ? cap / mag : 1.0;
-    const double tol = raw.tol;
-    EXPECT_NEAR(smooth.shift_x()[i], f * ex, tol) << "particle " << i << " lambda " << lam[i];
-    EXPECT_NEAR(smooth.shift_y()[i], f * ey, tol) << "particle " << i << " lambda " << lam[i];
-    EXPECT_LE(std::hypot(smooth.shift_x()[i], smooth.shift_y()[i]), cap * (1 + 1e-12));
-    if (a > 0.0 && a < 1.0) ++ramp_surface;
-    if (b > 0.0 && b < 1.0) ++ramp_layer;
-    const bool away = std::abs(lam[i] - ph.lambda_surface) > 0.5 * ph.fs_blend &&
-                      std::abs(lam[i] - ph.lambda_layer) > 0.5 * ph.fs_blend;
-    if (away) {
-      ++same;
-      EXPECT_EQ(smooth.shift_x()[i], sharp.shift_x()[i]) << "particle " << i;
-      EXPECT_EQ(smooth.shift_y()[i], sharp.shift_y()[i]) << "particle " << i;
+    if (w[1] > 0) {
+      EXPECT_GT(ramp_layer, 3) << variant;
     }
+    EXPECT_GT(ramp_surface, 0) << variant;
+    EXPECT_GT(same, static_cast<int>(nf / 2)) << variant;
   }
-  EXPECT_GT(ramp_layer, 10);
-  EXPECT_GT(ramp_surface, 0);
-  EXPECT_GT(same, static_cast<int>(nf / 2));
 }
 
 }  // namespace

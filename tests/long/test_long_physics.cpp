@@ -72,6 +72,33 @@ TEST(LongPhysicsViolent, BalanceHoldsAtOneThousandthOfDeltaEN20) {
   EXPECT_GT(Ed.back(), 0.0);
 }
 
+// The IMEX scheme on the smoothed model (smooth surface and layer switches of the shifting,
+// soft cap of |delta u|; docs/numerics.md, "Smooth surface switches"): the violent case at
+// N = 20 over 2 periods passes the balance after every step at a few acoustic steps per step
+// (RK4 on the same model: kappa 30-33). Measured: kappa 2.88, max |R|/dE 2.8e-4, 100 s on 2
+// threads.
+TEST(LongImexViolent, SmoothedModelPassesTwoPeriodsN20) {
+  Case c = builtin_case("water-forced");
+  c.numerics.N = 20;
+  c.time.periods = 2.0;
+  c.numerics.integrator = Integrator::ARK4;
+  c.numerics.fs_blend_surface = 0.1;
+  c.numerics.fs_blend_layer = 0.04;
+  c.numerics.shift_cap_knee = 0.8;
+  Simulation sim(c, 1);
+  const RunResult r = sim.run();
+  const double kappa = static_cast<double>(sim.steps()) / sim.acoustic_steps();
+  std::printf("[ark4 smoothed N=20 2 T] status %d, steps %ld, kappa %.2f, max |R|/dE = %.3e, "
+              "E_diss/dE = %.4f, %.1f s\n",
+              static_cast<int>(r.status), r.steps, kappa, r.max_abs_residual_over_dE,
+              r.series.column("E_diss_over_dE").back(), r.wall_seconds);
+  ASSERT_EQ(r.status, RunStatus::Ok) << r.message;
+  EXPECT_EQ(r.checked_steps, r.steps);
+  EXPECT_LE(r.max_abs_residual_over_dE, c.balance.tolerance);
+  EXPECT_NEAR(r.t_reached, 2.0 * sim.period(), 1e-9);
+  EXPECT_LE(kappa, 4.0) << "measured 2.3-3.5 on four other seeds";
+}
+
 // F_y against the momentum balance over 2 periods at N = 20. Known failure since the fix
 // 60b0906 (README, "Known problems"): 1.079 % RMS (81 631 steps, 385 with reflections left out);
 // the difference is the net force of the u div du and TIC terms, which do not conserve momentum.
