@@ -590,7 +590,7 @@ void validate_case(const Case& c) {
   require(n.fs_blend_surface / 2 + n.fs_blend_layer / 2 <= gap, "numerics.fs_blend_layer",
           "<= 2 (numerics.fs_lambda_layer - numerics.fs_lambda_surface) - "
           "numerics.fs_blend_surface (" +
-              num(2 * (n.fs_lambda_layer - n.fs_lambda_surface) - n.fs_blend_surface) +
+              num(2 * gap - n.fs_blend_surface) +
               "): the ramps would overlap",
           n.fs_blend_layer);
   require(n.cfl > 0 && n.cfl <= 3, "numerics.cfl", "> 0 and <= 3", n.cfl);

@@ -96,9 +96,6 @@ inline Vec viscous(const Pair& q, double K_mu, double u_ijx, double u_ijy) {
   return {s * q.fx, s * q.fy};
 }
 
-// Harmonic mean 2 a b / (a + b); zero when a + b is zero (MODEL.md section 3).
-// Written with selects only (no division by zero even in a lane that is discarded), so that
-// the pair loops vectorise.
 /// The C2 smooth step: 0 for s <= 0, 1 for s >= 1, 6s^5 - 15s^4 + 10s^3 between.
 inline double smooth_step(double s) {
   if (s <= 0.0) return 0.0;
@@ -118,6 +115,9 @@ inline double soft_cap(double m, double c, double k) {
   return m0 + w * std::tanh((m - m0) / w);
 }
 
+// Harmonic mean 2 a b / (a + b); zero when a + b is zero (MODEL.md section 3).
+// Written with selects only (no division by zero even in a lane that is discarded), so that
+// the pair loops vectorise.
 inline double harmonic_mean(double a, double b) {
   const double s = a + b;
   const double safe = s > 0.0 ? s : 1.0;

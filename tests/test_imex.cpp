@@ -354,9 +354,9 @@ TEST(ImexRun, CoupledRunPassesTheBalance) {
   EXPECT_GT(std::fabs(sim.tank().v), 0.0) << "the tank should move";
 }
 
-// A step whose estimated error exceeds the budget is redone: with a budget 100 times smaller
-// than the default the control must reject steps and shorten them, and the balance closes
-// more tightly than with the default.
+// The step-size control follows its error budget: with a budget 100 times smaller than the
+// default it takes at least 1.5 times as many steps (here by shortening the next step, not
+// by rejections), and the balance closes more tightly than with the default.
 TEST(ImexRun, StepSizeControlShortensTheStep) {
   Case loose = imex_case(Integrator::ARK4, 10, 0.3);
   loose.numerics.delta_factor = 1e-4;  // the control's shortest step far below RK4's
