@@ -213,6 +213,9 @@ class BadInput(unittest.TestCase):
         (["--slosh-study", "/nonexistent/slosh-study"], "--slosh-study"),
         (["--collect", "/nonexistent/study"], "--collect"),
         (["--dest", "/tmp/x"], "--dest"),
+        (["--dt-mean", "-1"], "--dt-mean"),
+        (["--dt-later", "0"], "--dt-later"),
+        (["--rate", "fast"], "--rate"),
         (["stray"], "stray"),
     ]
 
@@ -236,6 +239,31 @@ class BadInput(unittest.TestCase):
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
 
+
+    def test_estimate_takes_the_first_period_and_the_later_ones_at_their_own_dt(self):
+        """steps per member = T / dt1 + (periods - 1) T / dt2 at N = 50 (dt scaled by
+        (50/N)^0.6 elsewhere): with dt2 = dt1 / 4, 3 periods cost 9 first periods, and
+        half a period half of one."""
+        tmp = tempfile.mkdtemp(prefix="slosh_test_validation_est_", dir=scratch_root())
+        try:
+            def steps(periods):
+                code, out, err = run_script(
+                    "--slosh-study", EXE, "--out", os.path.join(tmp, "never"), "--dry-run",
+                    "--N", "25,50", "--coupled-N", "50", "--reps", "1", "--periods",
+                    str(periods), "--dt-mean", "1e-5", "--dt-later", "2.5e-6")
+                self.assertEqual(code, 0, err)
+                rows = [l.split() for l in out.splitlines()
+                        if l.strip().startswith("water-forced ") and l.split()[1] == "50"]
+                self.assertEqual(len(rows), 1, out)
+                return float(rows[0][3])
+            one = steps(1)
+            T = 1.0 / 6.51  # water-forced, f = 6.51 Hz
+            self.assertAlmostEqual(one, T / 1e-5, delta=0.01 * one)
+            self.assertAlmostEqual(steps(3), 9.0 * one, delta=0.01 * 9.0 * one)  # 3 digits printed
+            self.assertAlmostEqual(steps(0.5), 0.5 * one, delta=0.01 * one)
+            self.assertFalse(os.path.exists(os.path.join(tmp, "never")))
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
 
     def test_paper_preset_is_slosh_studys(self):
         """--preset paper takes its size from slosh-study's own paper preset (--dry-run) and
