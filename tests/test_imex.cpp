@@ -370,6 +370,41 @@ TEST(ImexRun, StepSizeControlShortensTheStep) {
   EXPECT_LT(rb.max_abs_residual_over_dE, ra.max_abs_residual_over_dE);
 }
 
+// A step whose estimate exceeds four times its budget is redone shorter, and the rejected try
+// leaves no trace. The first step (at rest nothing diffuses, so the control's RK4 floor is
+// the acoustic step) is accepted at the acoustic limit with an estimate far above a budget
+// this tight; the control then tries 0.2 of it, which is still too long, and redoes the step
+// at most 0.2 of that. The state and the budget after it are those of a run without control
+// taking the same step (its t_limit ends that step at the same time).
+TEST(ImexRun, RejectedStepIsRedoneShorterAndLeavesNoTrace) {
+  Case c = imex_case(Integrator::ARK4, 10, 0.3);
+  c.numerics.delta_factor = 1e-12;  // the control's floor far below any step it tries
+  c.numerics.error_per_period = 1e-12;
+  Case free_run = c;
+  free_run.numerics.error_per_period = 0.0;  // no control: the acoustic limit alone
+  Simulation sim(c, 5), ref(free_run, 5);
+  const double dt1 = sim.step();
+  ASSERT_EQ(ref.step(), dt1);
+  ASSERT_EQ(sim.rejected_steps(), 0);
+  const double dt2 = sim.step();
+  EXPECT_GE(sim.rejected_steps(), 1);
+  EXPECT_LE(dt2, 0.04 * dt1 * (1.0 + 1e-12));
+  EXPECT_EQ(sim.steps(), 2);
+  const double dt_ref = ref.step(sim.time());  // the same step, taken once
+  EXPECT_NEAR(dt_ref, dt2, 1e-12 * dt1);
+  EXPECT_EQ(ref.rejected_steps(), 0);
+  const double R = sim.residual(), R_ref = ref.residual();
+  EXPECT_NEAR(R, R_ref, 1e-9 * std::fabs(R_ref) + 1e-18);
+  EXPECT_NEAR(sim.E_M_plus_C(), ref.E_M_plus_C(), 1e-12 * std::fabs(ref.E_M_plus_C()));
+  // and the shorter step has the smaller balance error: the free run's next step at the
+  // acoustic limit, from the same state after step 1, errs more
+  Simulation coarse(free_run, 5);
+  coarse.step();
+  const double R1 = coarse.residual();
+  coarse.step();
+  EXPECT_LT(std::fabs(R - R1), std::fabs(coarse.residual() - R1));
+}
+
 // The control never shortens a step below the one RK4 would take (its density-diffusion
 // limit): with a budget no step can meet, the run goes on at that step instead of stopping
 // with a collapsed time step, and takes no more steps than RK4 over the same window.
