@@ -255,6 +255,10 @@ json run_json(const Case& c, std::uint64_t seed, const Simulation& sim, const Ru
                                    static_cast<double>(sim.implicit_solves()))},
                     {"implicit_max_products", sim.implicit_max_products()},
                     {"rejected_steps", sim.rejected_steps()}};
+  json lim = json::object();
+  for (int k = 0; k < Simulation::kStepLimits; ++k)
+    lim[Simulation::step_limit_name(k)] = sim.limited_by()[k];
+  j["time_step"]["limited_by"] = lim;
   // the process peak: in a serial ensemble or study it includes the members run before this one
   const double rss = peak_rss_bytes();
   j["peak_rss_bytes"] = static_cast<std::int64_t>(rss);

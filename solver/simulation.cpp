@@ -162,20 +162,35 @@ Simulation::StageResult Simulation::finish_stage(const StageTotals& tot, double 
   return s;
 }
 
-double Simulation::adaptive_dt(const StageResult& s) const {
+const char* Simulation::step_limit_name(int k) {
+  static const char* const names[kStepLimits] = {"acoustic",   "viscous",       "density_diffusion",
+                                                 "body_force", "error_control", "dt_fixed",
+                                                 "output_time"};
+  return k >= 0 && k < kStepLimits ? names[k] : "";
+}
+
+double Simulation::adaptive_dt(const StageResult& s, int* limit) const {
   const auto& nm = case_.numerics;
   const double h = phys_.h;
   double dt = nm.cfl * h / (phys_.c0 + s.tot.max_speed);  // acoustic limit
+  int which = kAcoustic;
+  auto bound = [&](double d, int k) {  // std::min, and which limit it was
+    if (d < dt) {
+      dt = d;
+      which = k;
+    }
+  };
   const double nu = phys_.mu / phys_.rho0 + s.tot.max_nu_T;
-  if (nu > 0.0) dt = std::min(dt, nm.visc_factor * h * h / nu);  // viscous limit
+  if (nu > 0.0) bound(nm.visc_factor * h * h / nu, kViscous);  // viscous limit
   // density-diffusion limit of RK4: the delta term is an explicit diffusion of rho; its
   // operator has the diagonal -sum_j delta_ij (-F_ij) V_j, and an explicit step is stable
   // while dt times the largest diagonal stays inside the RK4 stability interval (2.78 on the
   // real axis; Gershgorin). delta_factor is the allowed dt * max_delta_rate. The IMEX schemes
   // integrate the term with an L-stable implicit tableau and have no such limit.
-  if (!ark_) dt = std::min(dt, delta_limit(s));
+  if (!ark_) bound(delta_limit(s), kDensityDiffusion);
   const double f = std::fabs(phys_.g + s.a_tank);
-  if (f > 0.0) dt = std::min(dt, nm.force_factor * std::sqrt(h / f));  // body-force limit
+  if (f > 0.0) bound(nm.force_factor * std::sqrt(h / f), kBodyForce);  // body-force limit
+  if (limit) *limit = which;
   return dt;
 }
 
@@ -271,8 +286,17 @@ double Simulation::step(double t_limit) {
 }
 
 double Simulation::choose_dt(const StageResult& s, double t_limit, double dt_cap) {
-  double dt = case_.numerics.dt_fixed > 0.0 ? case_.numerics.dt_fixed
-                                            : std::min(adaptive_dt(s), dt_cap);
+  double dt;
+  if (case_.numerics.dt_fixed > 0.0) {
+    dt = case_.numerics.dt_fixed;
+    last_limit_ = kFixed;
+  } else {
+    dt = adaptive_dt(s, &last_limit_);
+    if (dt_cap < dt) {
+      dt = dt_cap;
+      last_limit_ = kErrorControl;
+    }
+  }
   if (dt0_ == 0.0) dt0_ = dt;
   if (dt < case_.numerics.dt_collapse * dt0_) {
     std::ostringstream os;
@@ -282,10 +306,13 @@ double Simulation::choose_dt(const StageResult& s, double t_limit, double dt_cap
   }
   const double remaining = t_limit - t_;
   if (remaining > 0.0) {
-    if (dt >= remaining)
+    if (dt >= remaining) {
       dt = remaining;
-    else if (dt * 2.0 > remaining)
+      last_limit_ = kOutputTime;
+    } else if (dt * 2.0 > remaining) {
       dt = 0.5 * remaining;  // two equal steps instead of a sliver
+      last_limit_ = kOutputTime;
+    }
   }
   return dt;
 }
@@ -304,6 +331,7 @@ double Simulation::step_rk4(double t_limit) {
   StageResult s = stage(p_.x.data(), p_.y.data(), p_.u.data(), p_.v.data(), p_.rho.data(), t_,
                         tank_y_, tank_v_, k_, true);
   const double dt = choose_dt(s, t_limit);
+  ++limited_by_[last_limit_];
   acoustic_steps_ += dt * (phys_.c0 + s.tot.max_speed) / (case_.numerics.cfl * phys_.h);
 
   double accI[NI], accTy = 0, accTv = 0, accFy = 0, accFtic = 0, accFud = 0;
@@ -625,6 +653,7 @@ double Simulation::step_ark(double t_limit) {
     ++rejected_steps_;
   }
   acoustic_steps_ += dt * (phys_.c0 + s0.tot.max_speed) / (case_.numerics.cfl * phys_.h);
+  ++limited_by_[last_limit_];  // the accepted try's
   std::swap(p_.x, ynew_.x);
   std::swap(p_.y, ynew_.y);
   std::swap(p_.u, ynew_.u);
@@ -862,6 +891,7 @@ void Simulation::save_state(ByteWriter& w) const {
   w.put(implicit_products_);
   w.put(implicit_max_products_);
   w.put(rejected_steps_);
+  for (long n : limited_by_) w.put(n);
   w.put(dt_err_);
   w.put_array(I_.data(), EnergyIntegrals::kCount);
   w.put(I_.E_wall);
@@ -885,6 +915,7 @@ void Simulation::load_state(ByteReader& r) {
   implicit_products_ = r.get<long>();
   implicit_max_products_ = r.get<long>();
   rejected_steps_ = r.get<long>();
+  for (long& n : limited_by_) n = r.get<long>();
   dt_err_ = r.get<double>();
   r.get_array(I_.data(), EnergyIntegrals::kCount);
   I_.E_wall = r.get<double>();

@@ -2,6 +2,7 @@
 // section 7, the energy budget integrated in the same stages, the balance check after every
 // step, divergence detection, and the output series.
 #pragma once
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <limits>
@@ -194,7 +195,8 @@ class Simulation {
                              std::vector<double>& fi);
   // One classifying stage at the current state (the fields and the force of that state).
   StageResult stage_at_current_state();
-  double adaptive_dt(const StageResult& s) const;
+  // limit (may be null): which of the limits set it (StepLimit)
+  double adaptive_dt(const StageResult& s, int* limit = nullptr) const;
   /// RK4's density-diffusion limit delta_factor / max_i sum_j delta_ij |F_ij| V_j (infinite
   /// where no particle diffuses); for the IMEX schemes the step-size control's shortest step.
   double delta_limit(const StageResult& s) const;
@@ -232,6 +234,14 @@ class Simulation {
   long implicit_max_products() const { return implicit_max_products_; }
   /// IMEX steps redone with a shorter dt by the step-size control (numerics.error_per_period).
   long rejected_steps() const { return rejected_steps_; }
+  /// What set the time step of each step taken (kStepLimits counts, StepLimit order): the
+  /// acoustic, viscous, density-diffusion (RK4) or body-force limit, the IMEX step-size
+  /// control, numerics.dt_fixed, or an output time (a step shortened to end on a series row,
+  /// a VTK snapshot or the end of the run).
+  enum StepLimit { kAcoustic, kViscous, kDensityDiffusion, kBodyForce, kErrorControl,
+                   kFixed, kOutputTime, kStepLimits };
+  static const char* step_limit_name(int k);
+  const std::array<long, kStepLimits>& limited_by() const { return limited_by_; }
   /// Number of wall reflections of spray particles so far.
   long reflections() const { return reflections_; }
 
@@ -257,6 +267,8 @@ class Simulation {
   double acoustic_steps_ = 0;
   long implicit_solves_ = 0, implicit_products_ = 0, implicit_max_products_ = 0;
   long rejected_steps_ = 0;
+  std::array<long, kStepLimits> limited_by_{};
+  int last_limit_ = kAcoustic;  // what set the dt of choose_dt's last call
   double dt_err_ = 0;  // IMEX: the step the error control allows next (0: no bound yet)
   // RK4 work arrays
   Particles ys_;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <array>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -37,6 +38,7 @@ struct Final {
   EnergyIntegrals I;
   TankKinematics tank;
   long reflections = 0;
+  std::array<long, Simulation::kStepLimits> limited_by{};
 };
 
 Final final_of(const Simulation& s, RunResult r) {
@@ -52,6 +54,7 @@ Final final_of(const Simulation& s, RunResult r) {
   f.I = s.integrals();
   f.tank = s.tank();
   f.reflections = s.reflections();
+  f.limited_by = s.limited_by();
   return f;
 }
 
@@ -76,6 +79,7 @@ void expect_identical(const Final& a, const Final& b) {
   EXPECT_EQ(a.tank.v, b.tank.v);
   EXPECT_EQ(a.tank.a, b.tank.a);
   EXPECT_EQ(a.reflections, b.reflections);
+  EXPECT_EQ(a.limited_by, b.limited_by);
 }
 
 /// Runs c uninterrupted, then again stopped after stop_step steps, saved, restored into a

@@ -405,6 +405,41 @@ TEST(ImexRun, RejectedStepIsRedoneShorterAndLeavesNoTrace) {
   EXPECT_LT(std::fabs(R - R1), std::fabs(coarse.residual() - R1));
 }
 
+// time_step.limited_by: every step is counted once, under the limit that set it. RK4 in the
+// release: the acoustic and the density-diffusion limits (and the output times); a fixed
+// dt: only dt_fixed; ARK4 with a budget far below its acoustic steps' errors: the control.
+TEST(ImexRun, LimitedByCountsWhatSetEachStep) {
+  using S = Simulation;
+  auto total = [](const Simulation& s) {
+    long n = 0;
+    for (long k : s.limited_by()) n += k;
+    return n;
+  };
+  Simulation rk4(imex_case(Integrator::RK4, 10, 0.7), 3);
+  ASSERT_EQ(rk4.run().status, RunStatus::Ok);
+  EXPECT_EQ(total(rk4), rk4.steps());
+  EXPECT_GT(rk4.limited_by()[S::kAcoustic], 0);
+  EXPECT_GT(rk4.limited_by()[S::kDensityDiffusion], 0);
+  EXPECT_GT(rk4.limited_by()[S::kOutputTime], 0);
+  EXPECT_EQ(rk4.limited_by()[S::kErrorControl], 0);
+  EXPECT_EQ(rk4.limited_by()[S::kFixed], 0);
+  Case fixed = imex_case(Integrator::RK4, 10, 0.1);
+  fixed.numerics.dt_fixed = 3e-5;
+  Simulation f(fixed, 3);
+  ASSERT_EQ(f.run().status, RunStatus::Ok);
+  EXPECT_EQ(f.limited_by()[S::kFixed] + f.limited_by()[S::kOutputTime], f.steps());
+  EXPECT_GT(f.limited_by()[S::kFixed], f.steps() / 2);
+  Case tight = imex_case(Integrator::ARK4, 10, 0.1);
+  tight.numerics.delta_factor = 1e-4;  // the control's floor far below the acoustic step
+  tight.numerics.error_per_period = 1e-6;
+  Simulation a(tight, 3);
+  ASSERT_EQ(a.run().status, RunStatus::Ok);
+  EXPECT_EQ(total(a), a.steps());
+  EXPECT_GT(a.limited_by()[S::kErrorControl], a.steps() / 2);
+  EXPECT_EQ(a.limited_by()[S::kDensityDiffusion], 0);  // not a limit of the IMEX schemes
+  for (int k = 0; k < S::kStepLimits; ++k) EXPECT_STRNE(S::step_limit_name(k), "");
+}
+
 // The control never shortens a step below the one RK4 would take (its density-diffusion
 // limit): with a budget no step can meet, the run goes on at that step instead of stopping
 // with a collapsed time step, and takes no more steps than RK4 over the same window.
