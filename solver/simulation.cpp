@@ -285,16 +285,17 @@ double Simulation::step(double t_limit) {
   return ark_ ? step_ark(t_limit) : step_rk4(t_limit);
 }
 
-double Simulation::choose_dt(const StageResult& s, double t_limit, double dt_cap) {
+double Simulation::choose_dt(const StageResult& s, double t_limit, int& limit,
+                             double dt_cap) {
   double dt;
   if (case_.numerics.dt_fixed > 0.0) {
     dt = case_.numerics.dt_fixed;
-    last_limit_ = kFixed;
+    limit = kFixed;
   } else {
-    dt = adaptive_dt(s, &last_limit_);
+    dt = adaptive_dt(s, &limit);
     if (dt_cap < dt) {
       dt = dt_cap;
-      last_limit_ = kErrorControl;
+      limit = kErrorControl;
     }
   }
   if (dt0_ == 0.0) dt0_ = dt;
@@ -308,10 +309,10 @@ double Simulation::choose_dt(const StageResult& s, double t_limit, double dt_cap
   if (remaining > 0.0) {
     if (dt >= remaining) {
       dt = remaining;
-      last_limit_ = kOutputTime;
+      limit = kOutputTime;
     } else if (dt * 2.0 > remaining) {
       dt = 0.5 * remaining;  // two equal steps instead of a sliver
-      last_limit_ = kOutputTime;
+      limit = kOutputTime;
     }
   }
   return dt;
@@ -330,8 +331,9 @@ double Simulation::step_rk4(double t_limit) {
   // stage 1 at the start state; the time step follows from its maxima
   StageResult s = stage(p_.x.data(), p_.y.data(), p_.u.data(), p_.v.data(), p_.rho.data(), t_,
                         tank_y_, tank_v_, k_, true);
-  const double dt = choose_dt(s, t_limit);
-  ++limited_by_[last_limit_];
+  int limit;
+  const double dt = choose_dt(s, t_limit, limit);
+  ++limited_by_[limit];
   acoustic_steps_ += dt * (phys_.c0 + s.tot.max_speed) / (case_.numerics.cfl * phys_.h);
 
   double accI[NI], accTy = 0, accTv = 0, accFy = 0, accFtic = 0, accFud = 0;
@@ -549,6 +551,7 @@ double Simulation::step_ark(double t_limit) {
   ynew_.resize(nf);
   StageResult s = s0;
   double dt = 0;
+  int limit = kAcoustic;  // what set dt (the accepted try's)
   // The control's shortest step is the one RK4 would take here (its density-diffusion limit):
   // a step that short is accepted whatever its estimate. In a roof impact the estimate can
   // stay above the budget while dt falls 100-fold (measured: water-forced N = 20, two of four
@@ -557,7 +560,7 @@ double Simulation::step_ark(double t_limit) {
   const double floor_dt = delta_limit(s0);
   const double rk4_dt = std::min(adaptive_dt(s0), floor_dt);
   while (true) {  // until the step-size control accepts the step
-    dt = choose_dt(s0, t_limit,
+    dt = choose_dt(s0, t_limit, limit,
                    dt_err_ > 0.0 ? std::max(dt_err_, floor_dt)
                                  : std::numeric_limits<double>::infinity());
     std::fill(accI, accI + NI, 0.0);
@@ -653,7 +656,7 @@ double Simulation::step_ark(double t_limit) {
     ++rejected_steps_;
   }
   acoustic_steps_ += dt * (phys_.c0 + s0.tot.max_speed) / (case_.numerics.cfl * phys_.h);
-  ++limited_by_[last_limit_];  // the accepted try's
+  ++limited_by_[limit];
   std::swap(p_.x, ynew_.x);
   std::swap(p_.y, ynew_.y);
   std::swap(p_.u, ynew_.u);

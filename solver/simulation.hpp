@@ -184,8 +184,8 @@ class Simulation {
   StageResult finish_stage(const StageTotals& tot, double t, double ty, double tv,
                            Derivatives& d);
   // The time step of a step whose first stage is s, at most dt_cap, shortened so as not to
-  // pass t_limit.
-  double choose_dt(const StageResult& s, double t_limit,
+  // pass t_limit; limit: what set it (StepLimit).
+  double choose_dt(const StageResult& s, double t_limit, int& limit,
                    double dt_cap = std::numeric_limits<double>::infinity());
   double step_rk4(double t_limit);
   double step_ark(double t_limit);
@@ -268,7 +268,6 @@ class Simulation {
   long implicit_solves_ = 0, implicit_products_ = 0, implicit_max_products_ = 0;
   long rejected_steps_ = 0;
   std::array<long, kStepLimits> limited_by_{};
-  int last_limit_ = kAcoustic;  // what set the dt of choose_dt's last call
   double dt_err_ = 0;  // IMEX: the step the error control allows next (0: no bound yet)
   // RK4 work arrays
   Particles ys_;
