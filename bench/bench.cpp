@@ -9,6 +9,8 @@
 //   Ghosts/N         build_ghosts alone (mirror ghosts of the walls)
 //   Neighbours/N     one neighbour-list rebuild: the cell list (counting sort) of the fluid and
 //                    ghost points and the per-particle neighbour lists
+//   DeltaProduct/N   one product of the IMEX schemes' frozen density-diffusion operator
+//                    (Rhs::apply_delta), about 50 per `ark4` step
 //   Step/N           one Simulation::step (four stages, RK4 combination, reordering every
 //                    numerics.reorder_every steps, wall reflection); the state advances from
 //                    t = 0 as the iterations run
@@ -147,6 +149,25 @@ void BM_Step(benchmark::State& state) {
   state.counters["sim_time"] = sim.time();
 }
 
+// One operator product of the IMEX schemes' implicit stages (Rhs::apply_delta, the density
+// diffusion with its pair coefficients frozen by prepare_delta) on the initial state: an `ark4`
+// step makes about 50 of them.
+void BM_DeltaProduct(benchmark::State& state) {
+  Setup& s = setup(static_cast<int>(state.range(0)));
+  Rhs rhs(s.sim.physics());
+  rhs.set_delta_in_rho(false);
+  const std::size_t nf = s.p.size();
+  rhs.prepare_delta(s.p.x.data(), s.p.y.data(), s.p.u.data(), s.p.v.data(), s.p.rho.data(),
+                    s.p.m.data(), nf);
+  std::vector<double> out(nf);
+  for (auto _ : state) {
+    rhs.apply_delta(s.p.rho.data(), out.data());
+    benchmark::DoNotOptimize(out.data());
+    benchmark::ClobberMemory();
+  }
+  add_counters(state, s);
+}
+
 void resolutions(benchmark::internal::Benchmark* b) {
   b->Arg(50)->Arg(100)->Arg(200)->Unit(benchmark::kMillisecond)->UseRealTime();
 }
@@ -155,6 +176,7 @@ BENCHMARK_CAPTURE(BM_Rhs, first, true)->Name("Rhs")->Apply(resolutions);
 BENCHMARK_CAPTURE(BM_Rhs, later, false)->Name("RhsLater")->Apply(resolutions);
 BENCHMARK(BM_Ghosts)->Name("Ghosts")->Apply(resolutions);
 BENCHMARK(BM_Neighbours)->Name("Neighbours")->Apply(resolutions);
+BENCHMARK(BM_DeltaProduct)->Name("DeltaProduct")->Apply(resolutions);
 BENCHMARK(BM_Step)->Name("Step")->Apply(resolutions)->MinTime(2.0);
 
 }  // namespace

@@ -121,6 +121,7 @@ void visit_fields(CaseT& c, Visitor&& v) {
   v("numerics", "implicit_tolerance", n.implicit_tolerance);
   v("numerics", "implicit_max_iterations", n.implicit_max_iterations);
   v("numerics", "implicit_restart", n.implicit_restart);
+  v("numerics", "implicit_shifting", n.implicit_shifting);
   v("numerics", "error_per_period", n.error_per_period);
   v("numerics", "cfl", n.cfl);
   v("numerics", "visc_factor", n.visc_factor);

@@ -106,6 +106,8 @@ std::vector<CaseKeySpec> make_specs() {
        "IMEX: GMRES products per stage before the run stops as diverged"},
       {"numerics.implicit_restart", "-", ge(1), le(200), "", {}, "",
        "IMEX: GMRES restart length (Krylov vectors kept)"},
+      {"numerics.implicit_shifting", "", any, any, "", {}, "",
+       "IMEX: the shifting's continuity terms in the implicit part, with the density diffusion"},
       {"numerics.error_per_period", "dE", ge(0), lt(1), "", {}, "",
        "IMEX step-size control: allowed balance error per period; 0 is no control"},
       {"numerics.cfl", "-", gt(0), le(3), "", {}, "",

@@ -65,6 +65,8 @@ struct NumericsParams {
   double implicit_tolerance = 1e-8;  // IMEX: ||residual|| <= this x ||rhs|| in each implicit stage
   int implicit_max_iterations = 300; // IMEX: GMRES products per stage before it is a failure
   int implicit_restart = 20;         // IMEX: GMRES restart length (Krylov vectors kept)
+  // IMEX: the shifting's continuity terms implicit with the density diffusion (docs/numerics.md)
+  bool implicit_shifting = false;
   // IMEX step-size control: the embedded estimate of a step's energy-balance error must stay
   // below error_per_period x dE x dt / T (a rejected step is redone shorter); 0 = off
   double error_per_period = 1e-4;

@@ -498,6 +498,10 @@ StageTotals Rhs::pass_main(const double* m, std::size_t nf, Derivatives& d) {
   const double K_rho_Cs2 = turb ? K * rho0 * Cs2 : 0.0;
   const double udiv = shift && phys_.u_div_du ? 1.0 : 0.0;
   const double coincident2 = 1e-24 * phys_.h * phys_.h;  // as pair_geometry
+  // the shifting's continuity terms in the implicit part (numerics.implicit_shifting); at an
+  // implicit stage their power is booked from the rate the stage integrates, not here
+  const bool shift_imp = shift_implicit();
+  const bool shift_rho_power = !(shift_imp && implicit_eval_);
   double max_speed = 0, max_nuT = 0, max_rate = 0;
 #pragma omp parallel for schedule(static) reduction(max : max_speed, max_nuT, max_rate)
   for (std::size_t b = 0; b < nblocks; ++b) {
@@ -635,8 +639,8 @@ StageTotals Rhs::pass_main(const double* m, std::size_t nf, Derivatives& d) {
       const double mi = m[i];
       const double Vi = mi * inv_rho;
       const double ki = mi * pi * inv_rho * inv_rho;  // m p / rho^2 = d(m e)/d rho
-      d.rho[i] = delta_in_rho_ ? drho_c + drho_s + drho_d : drho_c + drho_s;
-      if (!delta_in_rho_) d.rho_delta[i] = drho_d;
+      d.rho[i] = delta_in_rho_ ? drho_c + drho_s + drho_d : (shift_imp ? drho_c : drho_c + drho_s);
+      if (!delta_in_rho_) d.rho_delta[i] = shift_imp ? drho_d + drho_s : drho_d;
       d.u[i] = (ap.x + atic.x + as.x + av.x + at.x) * inv_rho;
       d.v[i] = (ap.y + atic.y + as.y + av.y + at.y) * inv_rho;
       d.x[i] = ui + duxi;
@@ -646,7 +650,8 @@ StageTotals Rhs::pass_main(const double* m, std::size_t nf, Derivatives& d) {
       sum[kPpcw].add(Vi * pc_wall);
       sum[kPd].add(ki * drho_d);                                                // eq. 7
       sum[kPtic].add(Vi * (ui * atic.x + vi * atic.y));
-      sum[kPs].add(Vi * (ui * as.x + vi * as.y) + ki * drho_s + mi * g * duyi);  // P(du)
+      sum[kPs].add(Vi * (ui * as.x + vi * as.y) + (shift_rho_power ? ki * drho_s : 0.0) +
+                   mi * g * duyi);  // P(du)
       sum[kPV].add(Vi * (ui * av.x + vi * av.y));                               // eq. 6
       sum[kPVt].add(Vi * (ui * at.x + vi * at.y));                              // eq. 6
       sum[kFy].add(Vi * ay_wall);
@@ -693,6 +698,7 @@ StageTotals Rhs::evaluate(const double* x, const double* y, const double* u, con
                           const double* rho, const double* m, std::size_t nf, Derivatives& d,
                           bool classify) {
   classify_ = classify;
+  implicit_eval_ = false;
   load_points(x, y, u, v, rho, m, nf);
   return evaluate_passes(m, nf, d);
 }
@@ -708,6 +714,7 @@ StageTotals Rhs::evaluate_passes(const double* m, std::size_t nf, Derivatives& d
 StageTotals Rhs::evaluate_density(const double* rho, const double* m, std::size_t nf,
                                   Derivatives& d) {
   classify_ = false;
+  implicit_eval_ = true;
   set_densities(rho, m, nf);
   return evaluate_passes(m, nf, d);
 }
@@ -717,6 +724,8 @@ void Rhs::prepare_delta(const double* x, const double* y, const double* u, const
   classify_ = false;
   load_points(x, y, u, v, rho, m, nf);
   pass_renormalisation(nf);
+  const bool shift = shift_implicit();
+  if (shift) pass_shifting(nf);  // du at this state, frozen in S_0
   const std::size_t n = px_.size();
   rate_.resize(nf);
   op_r_.resize(n);
@@ -727,14 +736,18 @@ void Rhs::prepare_delta(const double* x, const double* y, const double* u, const
   for (std::size_t i = 0; i < nf; ++i) op_start_[i + 1] = op_start_[i] + nbr_.count(i);
   op_w_.resize(op_start_[nf]);
   op_c_.resize(op_start_[nf]);
+  op_s_.resize(shift ? op_start_[nf] : 0);
+  op_sd_.resize(shift ? nf : 0);
   const double Cd2 = std::pow(phys_.C_delta * phys_.l, 2);
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < nf; ++i) {
     const double xi = px_[i], yi = py_[i], nDi = pnD_[i];
-    double rate = 0;
+    const double duxi2 = 2.0 * pdux_[i], duyi2 = 2.0 * pduy_[i];
+    double rate = 0, sdiag = 0;
     const std::uint32_t* nb = nbr_.of(i);
     float* w = op_w_.data() + op_start_[i];
     float* c = op_c_.data() + op_start_[i];
+    float* sc = shift ? op_s_.data() + op_start_[i] : nullptr;
     for (std::uint32_t k = 0; k < nbr_.count(i); ++k) {
       const std::uint32_t j = nb[k];
       const double rx = xi - px_[j], ry = yi - py_[j];
@@ -743,12 +756,46 @@ void Rhs::prepare_delta(const double* x, const double* y, const double* u, const
       w[k] = static_cast<float>(F * pV_[j]);
       terms::Pair q;
       double ck = 0.0;  // delta_ij (-F_ij) V_j, as pass_main (zero for coincident points)
-      if (pair_geometry(xi, yi, j, q)) ck = -Cd2 * terms::harmonic_mean(nDi, pnD_[j]) * q.F * q.Vj;
+      const bool apart = pair_geometry(xi, yi, j, q);
+      if (apart) ck = -Cd2 * terms::harmonic_mean(nDi, pnD_[j]) * q.F * q.Vj;
       c[k] = static_cast<float>(ck);
       rate += ck;
+      if (shift) {  // terms::continuity_shift, split into its r_j and r_i parts
+        double sk = 0.0;
+        if (apart) {
+          sk = (pdux_[j] * q.fx + pduy_[j] * q.fy) * q.Vj;
+          sdiag += ((duxi2 - pdux_[j]) * q.fx + (duyi2 - pduy_[j]) * q.fy) * q.Vj;
+        }
+        sc[k] = static_cast<float>(sk);
+      }
     }
-    rate_[i] = rate;
+    if (shift) op_sd_[i] = sdiag;
+    rate_[i] = rate - sdiag;
   }
+}
+
+void Rhs::fill_operator_argument(const double* r) {
+  const std::size_t nf = rate_.size();
+  const auto& g = ghosts_;
+  std::copy(r, r + nf, op_r_.begin());
+#pragma omp parallel for schedule(static)
+  for (std::size_t k = 0; k < g.size(); ++k) op_r_[nf + k] = r[g.src[k]];
+}
+
+double Rhs::shift_row(std::size_t i) const {
+  const std::uint32_t* nb = nbr_.of(i);
+  const float* sc = op_s_.data() + op_start_[i];
+  const std::uint32_t cnt = nbr_.count(i);
+  double acc = 0;
+  for (std::uint32_t k = 0; k < cnt; ++k) acc += static_cast<double>(sc[k]) * op_r_[nb[k]];
+  return acc + op_sd_[i] * op_r_[i];
+}
+
+void Rhs::apply_shift(const double* r, double* out) {
+  const std::size_t nf = rate_.size();
+  fill_operator_argument(r);
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < nf; ++i) out[i] = shift_row(i);
 }
 
 // pass_renormalisation's <grad rho> and pass_main's density diffusion (terms::density_diffusion)
@@ -757,10 +804,9 @@ void Rhs::prepare_delta(const double* x, const double* y, const double* u, const
 // recomputing the kernel and the harmonic mean of every pair made it 2-3 times dearer).
 void Rhs::apply_delta(const double* r, double* out) {
   const std::size_t nf = rate_.size();
+  const bool shift = shift_implicit();
   const auto& g = ghosts_;
-  std::copy(r, r + nf, op_r_.begin());
-#pragma omp parallel for schedule(static)
-  for (std::size_t k = 0; k < g.size(); ++k) op_r_[nf + k] = r[g.src[k]];
+  fill_operator_argument(r);
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < nf; ++i) {
     const double xi = px_[i], yi = py_[i], ri = op_r_[i];
@@ -799,7 +845,7 @@ void Rhs::apply_delta(const double* r, double* out) {
           (op_r_[j] - ri) + 0.5 * ((gxi + op_gx_[j]) * (xi - px_[j]) + (gyi + op_gy_[j]) * (yi - py_[j]));
       acc += static_cast<double>(c[k]) * bracket;
     }
-    out[i] = acc;
+    out[i] = shift ? acc + shift_row(i) : acc;
   }
 }
 

@@ -98,8 +98,9 @@ struct StageTotals {
 /// Time derivatives of the fluid state. With Rhs::set_delta_in_rho(false) (the IMEX
 /// integrator, which treats it implicitly), rho leaves out, and rho_delta holds, the part of
 /// drho/dt that the density diffusion contributes without the hydrostatic wall correction (D_0
-/// of Rhs::apply_delta, evaluated at the state itself); otherwise rho includes it and
-/// rho_delta is not filled.
+/// of Rhs::apply_delta, evaluated at the state itself), and with Rhs::set_shift_implicit(true)
+/// also the shifting's continuity terms (S_0); otherwise rho includes it and rho_delta is not
+/// filled.
 struct Derivatives {
   std::vector<double> x, y, u, v, rho, rho_delta;
   void resize(std::size_t n);
@@ -137,8 +138,8 @@ class Rhs {
   void prepare_delta(const double* x, const double* y, const double* u, const double* v,
                      const double* rho, const double* m, std::size_t nf);
   void apply_delta(const double* r, double* out);
-  /// sum_j delta_ij (-F_ij) V_j (1/s) of the prepared operator: minus the diagonal of its
-  /// plain-difference part (the Jacobi preconditioner).
+  /// sum_j delta_ij (-F_ij) V_j (1/s) of the prepared operator, less S_0's diagonal: minus the
+  /// diagonal of its plain-difference part (the Jacobi preconditioner).
   const std::vector<double>& delta_rate() const { return rate_; }
   StageTotals evaluate_density(const double* rho, const double* m, std::size_t nf,
                                Derivatives& d);
@@ -154,6 +155,15 @@ class Rhs {
   /// Whether Derivatives::rho includes the density diffusion's rho_delta (on by default; the
   /// IMEX integrator turns it off and treats rho_delta implicitly). Nothing else changes.
   void set_delta_in_rho(bool on) { delta_in_rho_ = on; }
+  /// With the density diffusion implicit (set_delta_in_rho(false), numerics.implicit_shifting):
+  /// also the shifting's continuity terms (the ALE part of eq. 2), with the shifting velocity
+  /// frozen at the state prepare_delta() was called at. Derivatives::rho_delta then holds both,
+  /// and apply_delta() is D_0 + S_0 with
+  ///   S_0(r)_i = sum_j [(r_j - r_i) du_j + 2 r_i du_i] . grad_i W_ij V_j.
+  void set_shift_implicit(bool on) { shift_implicit_ = on; }
+  bool shift_implicit() const { return shift_implicit_ && !delta_in_rho_ && phys_.shifting; }
+  /// S_0(r) alone, of the prepared operator: the shifting's share of an implicit rate.
+  void apply_shift(const double* r, double* out);
 
 
   const Physics& physics() const { return phys_; }
@@ -206,6 +216,10 @@ class Rhs {
   void copy_to_ghosts(std::size_t nf, bool shifting_only);
   void pass_momentum_diagnostics(std::size_t nf, StageTotals& t) const;
   void set_densities(const double* rho, const double* m, std::size_t nf);
+  // the operators' argument r at the fluid points and the ghosts (their sources' values)
+  void fill_operator_argument(const double* r);
+  // (S_0 r)_i of the argument fill_operator_argument() set
+  double shift_row(std::size_t i) const;
   StageTotals evaluate_passes(const double* m, std::size_t nf, Derivatives& d);
   // the geometry of pair (i, j) (r_ij, grad_i W_ij, V_j); false for coincident points, whose
   // grad W is zero. The one definition of a pair for pass_main and the diagnostics.
@@ -243,6 +257,10 @@ class Rhs {
   bool classify_ = true;
   bool diag_momentum_ = false;
   bool delta_in_rho_ = true;
+  bool shift_implicit_ = false;
+  // evaluate_density(): the power of the shifting's continuity terms is the implicit stage's
+  // to book (from the rate it integrates), so pass_main leaves it out of P_shift
+  bool implicit_eval_ = false;
 
   // the stage totals of each block of particles (pass_main), summed in block order
   std::vector<double> block_sums_;
@@ -255,6 +273,10 @@ class Rhs {
   // and delta_ij (-F_ij) V_j (the diffusion), in single precision
   std::vector<std::size_t> op_start_;
   std::vector<float> op_w_, op_c_;
+  // S_0 (shift_implicit): du_j . grad_i W_ij V_j per pair, in single precision, and the
+  // diagonal sum_j (2 du_i - du_j) . grad_i W_ij V_j
+  std::vector<float> op_s_;
+  std::vector<double> op_sd_;
 };
 
 }  // namespace slosh

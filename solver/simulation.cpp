@@ -60,6 +60,7 @@ Simulation::Simulation(const Case& c, std::uint64_t seed)
   if (c.numerics.integrator == Integrator::ARK3) ark_ = &ark3_tableau();
   if (c.numerics.integrator == Integrator::ARK4) ark_ = &ark4_tableau();
   rhs_->set_delta_in_rho(ark_ == nullptr);
+  rhs_->set_shift_implicit(ark_ != nullptr && case_.numerics.implicit_shifting);
   p_ = initial_particles(c, phys_.dr, seed);
   T_ = 1.0 / c.motion.f;
   M_ = compensated_sum(p_.m);
@@ -467,7 +468,8 @@ Simulation::StageResult Simulation::implicit_stage(int s, double dt, double t, d
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < nf; ++i) {
     imp_b_[i] *= z;
-    imp_inv_[i] = 1.0 / (1.0 + z * rate[i]);
+    const double diag = 1.0 + z * rate[i];
+    imp_inv_[i] = diag > 0.1 ? 1.0 / diag : 1.0;
     imp_x_[i] = 0.0;
   }
   std::vector<double>& Ax = imp_k_;  // scratch of the operator
@@ -500,7 +502,18 @@ Simulation::StageResult Simulation::implicit_stage(int s, double dt, double t, d
     imp_k_[i] = m[i] * c02 * (rho - rho0) / (rho * rho);  // m p / rho^2 at the stage state
   }
   tot = rhs_->evaluate_density(ys_.rho.data(), m, nf, d);
-  tot.P_delta = block_dot(imp_k_.data(), fi.data(), nf, krylov_.partial);  // eq. 7 with fi
+  if (rhs_->shift_implicit()) {
+    // fi = (D_0 + S_0) rho_s: the shifting's part S_0 rho_s, from its pair formula, is booked
+    // in P_shift, the rest of the rate the integrator uses in P_delta
+    imp_s_.resize(nf);
+    rhs_->apply_shift(ys_.rho.data(), imp_s_.data());
+    tot.P_shift += block_dot(imp_k_.data(), imp_s_.data(), nf, krylov_.partial);
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < nf; ++i) imp_s_[i] = fi[i] - imp_s_[i];
+    tot.P_delta = block_dot(imp_k_.data(), imp_s_.data(), nf, krylov_.partial);
+  } else {
+    tot.P_delta = block_dot(imp_k_.data(), fi.data(), nf, krylov_.partial);  // eq. 7 with fi
+  }
   return finish_stage(tot, t, ty, tv, d);
 }
 

@@ -277,7 +277,7 @@ class Simulation {
   const struct ArkTableau* ark_ = nullptr;
   std::vector<Derivatives> fe_;
   std::vector<std::vector<double>> fi_;
-  std::vector<double> imp_b_, imp_x_, imp_inv_, imp_k_;
+  std::vector<double> imp_b_, imp_x_, imp_inv_, imp_k_, imp_s_;
   Derivatives ynew_;  // IMEX: the new state until the step is accepted
   KrylovWork krylov_;
 };

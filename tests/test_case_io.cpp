@@ -159,7 +159,7 @@ TEST(CaseJson, LayoutAndEnumsAsStrings) {
   // Every field of case.hpp is written: count them per group.
   EXPECT_EQ(j["tank"].size(), 8u);
   EXPECT_EQ(j["fluid"].size(), 6u);
-  EXPECT_EQ(j["numerics"].size(), 35u);
+  EXPECT_EQ(j["numerics"].size(), 36u);
   EXPECT_EQ(j["motion"].size(), 12u);
   EXPECT_EQ(j["time"].size(), 2u);
   EXPECT_EQ(j["ensemble"].size(), 4u);

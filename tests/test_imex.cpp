@@ -237,6 +237,52 @@ TEST(ImexOperator, AppliedToItsOwnDensityItIsTheDensityDiffusionOfTheRhs) {
   EXPECT_LE(lin, 1e-9 * maxd);
 }
 
+// numerics.implicit_shifting: S_0 applied to the density it was prepared at is the
+// shifting's continuity terms of the right-hand side at that state, and the operator is D_0 + S_0.
+TEST(ImexOperator, ShiftingPartIsTheShiftingContinuityTermsOfTheRhs) {
+  Simulation& sim = violent_state();
+  const Particles& p = sim.particles();
+  const std::size_t nf = p.size();
+  ASSERT_TRUE(sim.physics().shifting);
+  Rhs d0(sim.physics()), ds(sim.physics());
+  d0.set_delta_in_rho(false);
+  ds.set_delta_in_rho(false);
+  ds.set_shift_implicit(true);
+  ASSERT_TRUE(ds.shift_implicit());
+  Derivatives e0, es;  // rho_delta: the density diffusion, and with the shifting's terms
+  for (auto [op, d] : {std::pair{&d0, &e0}, std::pair{&ds, &es}}) {
+    op->evaluate(p.x.data(), p.y.data(), p.u.data(), p.v.data(), p.rho.data(), p.m.data(), nf,
+                 *d, true);
+    op->prepare_delta(p.x.data(), p.y.data(), p.u.data(), p.v.data(), p.rho.data(), p.m.data(),
+                      nf);
+  }
+  std::vector<double> A0(nf), As(nf), S(nf);
+  d0.apply_delta(p.rho.data(), A0.data());
+  ds.apply_delta(p.rho.data(), As.data());
+  ds.apply_shift(p.rho.data(), S.data());
+  double maxs = 0, err_s = 0, err_sum = 0, err_split = 0, maxd = 0;
+  for (std::size_t i = 0; i < nf; ++i) {
+    const double shift_rate = es.rho_delta[i] - e0.rho_delta[i];  // pass_main's drho_s
+    // the explicit part keeps only the Lagrangian continuity term
+    EXPECT_NEAR(es.rho[i] + shift_rate, e0.rho[i],
+                1e-10 * (std::fabs(e0.rho[i]) + std::fabs(e0.rho_delta[i]) + 1.0)) << i;
+    maxs = std::max(maxs, std::fabs(shift_rate));
+    maxd = std::max(maxd, std::fabs(es.rho_delta[i]));
+    err_s = std::max(err_s, std::fabs(S[i] - shift_rate));
+    err_sum = std::max(err_sum, std::fabs(As[i] - es.rho_delta[i]));
+    err_split = std::max(err_split, std::fabs(As[i] - A0[i] - S[i]));
+  }
+  ASSERT_GT(maxs, 0.0) << "no shifting at the violent state";
+  EXPECT_LE(err_s, 1e-5 * maxs) << "S_0 rho against the shifting's continuity terms";
+  EXPECT_LE(err_sum, 1e-5 * maxd) << "(D_0 + S_0) rho against rho_delta";
+  EXPECT_LE(err_split, 1e-9 * maxd) << "apply_delta = D_0 + apply_shift";
+  // linear: S_0(2 rho) = 2 S_0(rho)
+  std::vector<double> r2(nf), S2(nf);
+  for (std::size_t i = 0; i < nf; ++i) r2[i] = 2.0 * p.rho[i];
+  ds.apply_shift(r2.data(), S2.data());
+  for (std::size_t i = 0; i < nf; ++i) EXPECT_NEAR(S2[i], 2.0 * S[i], 1e-12 * maxs) << i;
+}
+
 // The implicit stage as simulation.cpp solves it: (I - z D_0) drho = z D_0 rho*. Its rate
 // fi = drho / z is D_0(rho* + drho) up to the solver tolerance, and the power booked from fi
 // is the pair-by-pair power of the density diffusion at the stage density.
@@ -474,6 +520,35 @@ TEST(ImexRun, UnconvergedSolveStopsTheRunWithItsReason) {
 
 TEST(ImexRun, OneAndTwoThreadsGiveBitwiseIdenticalSeries) {
   expect_same_bits_on_one_and_two_threads(imex_case(Integrator::ARK3, 12, 0.3), 7);
+}
+
+// numerics.implicit_shifting on the smoothed model (docs/numerics.md): through the release and
+// the first floor impact the balance holds, every step at the acoustic limit or the output
+// times, and the shifting's energy (its continuity part booked from the implicit rate) is that
+// of the explicit treatment of the same terms.
+TEST(ImexRun, ImplicitShiftingPassesTheBalanceAndBooksTheShiftingsEnergy) {
+  auto smoothed = [](bool implicit_shifting, double periods = 0.6) {
+    Case c = imex_case(Integrator::ARK4, 12, periods);
+    c.numerics.fs_blend_surface = 0.1;
+    c.numerics.fs_blend_layer = 0.04;
+    c.numerics.shift_cap_knee = 0.8;
+    c.numerics.implicit_shifting = implicit_shifting;
+    return c;
+  };
+  Simulation imp(smoothed(true), 1), exp(smoothed(false), 1);
+  const RunResult ri = imp.run(), re = exp.run();
+  ASSERT_EQ(ri.status, RunStatus::Ok) << ri.message;
+  ASSERT_EQ(re.status, RunStatus::Ok) << re.message;
+  EXPECT_EQ(ri.checked_steps, ri.steps);
+  EXPECT_LE(ri.max_abs_residual_over_dE, 1e-4);
+  const double kappa = static_cast<double>(imp.steps()) / imp.acoustic_steps();
+  EXPECT_LE(kappa, 1.2);
+  const EnergyIntegrals& a = imp.integrals();
+  const EnergyIntegrals& b = exp.integrals();
+  ASSERT_GT(std::fabs(b.E_shift), 0.0);
+  EXPECT_NEAR(a.E_shift, b.E_shift, 0.05 * std::fabs(b.E_shift));
+  EXPECT_NEAR(a.E_delta, b.E_delta, 0.05 * std::fabs(b.E_delta));
+  expect_same_bits_on_one_and_two_threads(smoothed(true, 0.2), 1);
 }
 
 }  // namespace
