@@ -66,7 +66,7 @@ struct NumericsParams {
   int implicit_max_iterations = 300; // IMEX: GMRES products per stage before it is a failure
   int implicit_restart = 20;         // IMEX: GMRES restart length (Krylov vectors kept)
   // IMEX: the shifting's continuity terms implicit with the density diffusion (docs/numerics.md)
-  bool implicit_shifting = false;
+  bool implicit_shifting = true;
   // IMEX step-size control: the embedded estimate of a step's energy-balance error must stay
   // below error_per_period x dE x dt / T (a rejected step is redone shorter); 0 = off
   double error_per_period = 1e-4;

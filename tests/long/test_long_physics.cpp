@@ -75,8 +75,9 @@ TEST(LongPhysicsViolent, BalanceHoldsAtOneThousandthOfDeltaEN20) {
 // The IMEX scheme on the smoothed model (smooth surface and layer switches of the shifting,
 // soft cap of |delta u|; docs/numerics.md, "Smooth surface switches"): the violent case at
 // N = 20 over 2 periods passes the balance after every step at a few acoustic steps per step
-// (RK4 on the same model: kappa 30-33). Measured: kappa 2.88, max |R|/dE 2.8e-4, 100 s on 2
-// threads.
+// (RK4 on the same model: kappa 30-33). Measured with numerics.implicit_shifting (the default):
+// kappa 2.79, max |R|/dE 1.7e-4, E_diss/dE 1.457, 131 s on 2 threads (without it: kappa 2.64,
+// 2.8e-4).
 TEST(LongImexViolent, SmoothedModelPassesTwoPeriodsN20) {
   Case c = builtin_case("water-forced");
   c.numerics.N = 20;
@@ -96,7 +97,7 @@ TEST(LongImexViolent, SmoothedModelPassesTwoPeriodsN20) {
   EXPECT_EQ(r.checked_steps, r.steps);
   EXPECT_LE(r.max_abs_residual_over_dE, c.balance.tolerance);
   EXPECT_NEAR(r.t_reached, 2.0 * sim.period(), 1e-9);
-  EXPECT_LE(kappa, 4.0) << "measured 2.3-3.5 on four other seeds";
+  EXPECT_LE(kappa, 4.0) << "measured 1.9-2.6 on four other seeds";
 }
 
 // F_y against the momentum balance over 2 periods at N = 20. Known failure since the fix
