@@ -468,6 +468,9 @@ Simulation::StageResult Simulation::implicit_stage(int s, double dt, double t, d
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < nf; ++i) {
     imp_b_[i] *= z;
+    // Jacobi; with implicit_shifting S_0's diagonal can bring the diagonal near zero or below
+    // (where du converges), and such a row is left unscaled: the preconditioner only changes
+    // the iterations, not the solution
     const double diag = 1.0 + z * rate[i];
     imp_inv_[i] = diag > 0.1 ? 1.0 / diag : 1.0;
     imp_x_[i] = 0.0;
