@@ -477,7 +477,8 @@ inline __attribute__((always_inline)) bool Rhs::pair_geometry(double xi, double 
   return true;
 }
 
-StageTotals Rhs::pass_main(const double* m, std::size_t nf, Derivatives& d) {
+StageTotals Rhs::pass_main(const double* m, std::size_t nf, Derivatives& d,
+                           bool implicit_stage) {
   // a1, drho1: the hydrostatic correction per unit phi; gx_, gy_: <grad rho> for output
   for (auto* a : {&a1x_, &a1y_, &drho1_, &gx_, &gy_}) a->resize(nf);
   d.resize(nf);
@@ -501,7 +502,7 @@ StageTotals Rhs::pass_main(const double* m, std::size_t nf, Derivatives& d) {
   // the shifting's continuity terms in the implicit part (numerics.implicit_shifting); at an
   // implicit stage their power is booked from the rate the stage integrates, not here
   const bool shift_imp = shift_implicit();
-  const bool shift_rho_power = !(shift_imp && implicit_eval_);
+  const bool shift_rho_power = !(shift_imp && implicit_stage);
   double max_speed = 0, max_nuT = 0, max_rate = 0;
 #pragma omp parallel for schedule(static) reduction(max : max_speed, max_nuT, max_rate)
   for (std::size_t b = 0; b < nblocks; ++b) {
@@ -698,15 +699,15 @@ StageTotals Rhs::evaluate(const double* x, const double* y, const double* u, con
                           const double* rho, const double* m, std::size_t nf, Derivatives& d,
                           bool classify) {
   classify_ = classify;
-  implicit_eval_ = false;
   load_points(x, y, u, v, rho, m, nf);
-  return evaluate_passes(m, nf, d);
+  return evaluate_passes(m, nf, d, false);
 }
 
-StageTotals Rhs::evaluate_passes(const double* m, std::size_t nf, Derivatives& d) {
+StageTotals Rhs::evaluate_passes(const double* m, std::size_t nf, Derivatives& d,
+                                 bool implicit_stage) {
   pass_renormalisation(nf);
   pass_shifting(nf);
-  StageTotals t = pass_main(m, nf, d);
+  StageTotals t = pass_main(m, nf, d, implicit_stage);
   if (diag_momentum_) pass_momentum_diagnostics(nf, t);
   return t;
 }
@@ -714,9 +715,8 @@ StageTotals Rhs::evaluate_passes(const double* m, std::size_t nf, Derivatives& d
 StageTotals Rhs::evaluate_density(const double* rho, const double* m, std::size_t nf,
                                   Derivatives& d) {
   classify_ = false;
-  implicit_eval_ = true;
   set_densities(rho, m, nf);
-  return evaluate_passes(m, nf, d);
+  return evaluate_passes(m, nf, d, true);
 }
 
 void Rhs::prepare_delta(const double* x, const double* y, const double* u, const double* v,
@@ -742,7 +742,7 @@ void Rhs::prepare_delta(const double* x, const double* y, const double* u, const
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < nf; ++i) {
     const double xi = px_[i], yi = py_[i], nDi = pnD_[i];
-    const double duxi2 = 2.0 * pdux_[i], duyi2 = 2.0 * pduy_[i];
+    const double duxi = pdux_[i], duyi = pduy_[i];
     double rate = 0, sdiag = 0;
     const std::uint32_t* nb = nbr_.of(i);
     float* w = op_w_.data() + op_start_[i];
@@ -760,11 +760,11 @@ void Rhs::prepare_delta(const double* x, const double* y, const double* u, const
       if (apart) ck = -Cd2 * terms::harmonic_mean(nDi, pnD_[j]) * q.F * q.Vj;
       c[k] = static_cast<float>(ck);
       rate += ck;
-      if (shift) {  // terms::continuity_shift, split into its r_j and r_i parts
+      if (shift) {  // terms::continuity_shift, linear in (rho_i, rho_j): its two parts
         double sk = 0.0;
         if (apart) {
-          sk = (pdux_[j] * q.fx + pduy_[j] * q.fy) * q.Vj;
-          sdiag += ((duxi2 - pdux_[j]) * q.fx + (duyi2 - pduy_[j]) * q.fy) * q.Vj;
+          sk = terms::continuity_shift(q, 0.0, 1.0, duxi, duyi, pdux_[j], pduy_[j]);
+          sdiag += terms::continuity_shift(q, 1.0, 0.0, duxi, duyi, pdux_[j], pduy_[j]);
         }
         sc[k] = static_cast<float>(sk);
       }

@@ -212,7 +212,9 @@ class Rhs {
   void pass_renormalisation(std::size_t nf);
   void pass_shifting(std::size_t nf);
   void mark_bulk(std::size_t nf);
-  StageTotals pass_main(const double* m, std::size_t nf, Derivatives& d);
+  // implicit_stage (evaluate_density): the power of the shifting's continuity terms is the
+  // implicit stage's to book (from the rate it integrates), so it is left out of P_shift
+  StageTotals pass_main(const double* m, std::size_t nf, Derivatives& d, bool implicit_stage);
   void copy_to_ghosts(std::size_t nf, bool shifting_only);
   void pass_momentum_diagnostics(std::size_t nf, StageTotals& t) const;
   void set_densities(const double* rho, const double* m, std::size_t nf);
@@ -220,7 +222,8 @@ class Rhs {
   void fill_operator_argument(const double* r);
   // (S_0 r)_i of the argument fill_operator_argument() set
   double shift_row(std::size_t i) const;
-  StageTotals evaluate_passes(const double* m, std::size_t nf, Derivatives& d);
+  StageTotals evaluate_passes(const double* m, std::size_t nf, Derivatives& d,
+                              bool implicit_stage);
   // the geometry of pair (i, j) (r_ij, grad_i W_ij, V_j); false for coincident points, whose
   // grad W is zero. The one definition of a pair for pass_main and the diagnostics.
   bool pair_geometry(double xi, double yi, std::uint32_t j, terms::Pair& q) const;
@@ -258,9 +261,6 @@ class Rhs {
   bool diag_momentum_ = false;
   bool delta_in_rho_ = true;
   bool shift_implicit_ = false;
-  // evaluate_density(): the power of the shifting's continuity terms is the implicit stage's
-  // to book (from the rate it integrates), so pass_main leaves it out of P_shift
-  bool implicit_eval_ = false;
 
   // the stage totals of each block of particles (pass_main), summed in block order
   std::vector<double> block_sums_;

@@ -535,8 +535,8 @@ TEST(ImexRun, ImplicitShiftingPassesTheBalanceAndBooksTheShiftingsEnergy) {
     c.numerics.implicit_shifting = implicit_shifting;
     return c;
   };
-  Simulation imp(smoothed(true), 1), exp(smoothed(false), 1);
-  const RunResult ri = imp.run(), re = exp.run();
+  Simulation imp(smoothed(true), 1), expl(smoothed(false), 1);
+  const RunResult ri = imp.run(), re = expl.run();
   ASSERT_EQ(ri.status, RunStatus::Ok) << ri.message;
   ASSERT_EQ(re.status, RunStatus::Ok) << re.message;
   EXPECT_EQ(ri.checked_steps, ri.steps);
@@ -544,7 +544,7 @@ TEST(ImexRun, ImplicitShiftingPassesTheBalanceAndBooksTheShiftingsEnergy) {
   const double kappa = static_cast<double>(imp.steps()) / imp.acoustic_steps();
   EXPECT_LE(kappa, 1.2);
   const EnergyIntegrals& a = imp.integrals();
-  const EnergyIntegrals& b = exp.integrals();
+  const EnergyIntegrals& b = expl.integrals();
   ASSERT_GT(std::fabs(b.E_shift), 0.0);
   EXPECT_NEAR(a.E_shift, b.E_shift, 0.05 * std::fabs(b.E_shift));
   EXPECT_NEAR(a.E_delta, b.E_delta, 0.05 * std::fabs(b.E_delta));
