@@ -11,9 +11,13 @@
 //                    ghost points and the per-particle neighbour lists
 //   DeltaProduct/N   one product of the IMEX schemes' frozen density-diffusion operator
 //                    (Rhs::apply_delta), about 50 per `ark4` step
+//   DeltaShiftProduct/N  the same with the shifting's continuity terms in the operator
+//                    (numerics.implicit_shifting, the default of the IMEX schemes)
 //   Step/N           one Simulation::step (four stages, RK4 combination, reordering every
 //                    numerics.reorder_every steps, wall reflection); the state advances from
 //                    t = 0 as the iterations run
+//   StepArk4/N       the same with numerics.integrator = ark4 on the smoothed model (six
+//                    stages, five implicit solves, the step-size control)
 //
 // items/s is particles per second: particle-evaluations (Rhs, Ghosts, Neighbours) or
 // particle-steps (Step). Counters: threads (omp_get_max_threads, set it with OMP_NUM_THREADS),
@@ -133,8 +137,14 @@ void BM_Neighbours(benchmark::State& state) {
   add_counters(state, s);
 }
 
-void BM_Step(benchmark::State& state) {
-  const Case c = water_forced(static_cast<int>(state.range(0)));
+void BM_Step(benchmark::State& state, bool imex) {
+  Case c = water_forced(static_cast<int>(state.range(0)));
+  if (imex) {  // ark4 on the smoothed model (docs/numerics.md), implicit shifting (its default)
+    c.numerics.integrator = Integrator::ARK4;
+    c.numerics.fs_blend_surface = 0.1;
+    c.numerics.fs_blend_layer = 0.04;
+    c.numerics.shift_cap_knee = 0.8;
+  }
   Simulation sim(c, c.ensemble.seed);
   sim.evaluate_fields();
   for (auto _ : state) {
@@ -152,10 +162,11 @@ void BM_Step(benchmark::State& state) {
 // One operator product of the IMEX schemes' implicit stages (Rhs::apply_delta, the density
 // diffusion with its pair coefficients frozen by prepare_delta) on the initial state: an `ark4`
 // step makes about 50 of them.
-void BM_DeltaProduct(benchmark::State& state) {
+void BM_DeltaProduct(benchmark::State& state, bool shift) {
   Setup& s = setup(static_cast<int>(state.range(0)));
   Rhs rhs(s.sim.physics());
   rhs.set_delta_in_rho(false);
+  rhs.set_shift_implicit(shift);
   const std::size_t nf = s.p.size();
   rhs.prepare_delta(s.p.x.data(), s.p.y.data(), s.p.u.data(), s.p.v.data(), s.p.rho.data(),
                     s.p.m.data(), nf);
@@ -176,8 +187,10 @@ BENCHMARK_CAPTURE(BM_Rhs, first, true)->Name("Rhs")->Apply(resolutions);
 BENCHMARK_CAPTURE(BM_Rhs, later, false)->Name("RhsLater")->Apply(resolutions);
 BENCHMARK(BM_Ghosts)->Name("Ghosts")->Apply(resolutions);
 BENCHMARK(BM_Neighbours)->Name("Neighbours")->Apply(resolutions);
-BENCHMARK(BM_DeltaProduct)->Name("DeltaProduct")->Apply(resolutions);
-BENCHMARK(BM_Step)->Name("Step")->Apply(resolutions)->MinTime(2.0);
+BENCHMARK_CAPTURE(BM_DeltaProduct, d0, false)->Name("DeltaProduct")->Apply(resolutions);
+BENCHMARK_CAPTURE(BM_DeltaProduct, d0s0, true)->Name("DeltaShiftProduct")->Apply(resolutions);
+BENCHMARK_CAPTURE(BM_Step, rk4, false)->Name("Step")->Apply(resolutions)->MinTime(2.0);
+BENCHMARK_CAPTURE(BM_Step, ark4, true)->Name("StepArk4")->Apply(resolutions)->MinTime(2.0);
 
 }  // namespace
 

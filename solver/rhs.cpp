@@ -750,14 +750,13 @@ void Rhs::prepare_delta(const double* x, const double* y, const double* u, const
     float* sc = shift ? op_s_.data() + op_start_[i] : nullptr;
     for (std::uint32_t k = 0; k < nbr_.count(i); ++k) {
       const std::uint32_t j = nb[k];
-      const double rx = xi - px_[j], ry = yi - py_[j];
-      double W, F;  // as pass_renormalisation evaluates the kernel
-      kernel_.W_and_F(std::sqrt(rx * rx + ry * ry), W, F);
-      w[k] = static_cast<float>(F * pV_[j]);
+      // F_ij V_j and delta_ij (-F_ij) V_j, as pass_renormalisation and pass_main; a coincident
+      // pair has r_ij = 0, so its gradient coefficient multiplies zero and is stored as zero
       terms::Pair q;
-      double ck = 0.0;  // delta_ij (-F_ij) V_j, as pass_main (zero for coincident points)
+      double ck = 0.0;
       const bool apart = pair_geometry(xi, yi, j, q);
       if (apart) ck = -Cd2 * terms::harmonic_mean(nDi, pnD_[j]) * q.F * q.Vj;
+      w[k] = apart ? static_cast<float>(q.F * q.Vj) : 0.0f;
       c[k] = static_cast<float>(ck);
       rate += ck;
       if (shift) {  // terms::continuity_shift, linear in (rho_i, rho_j): its two parts
@@ -807,23 +806,36 @@ void Rhs::apply_delta(const double* r, double* out) {
   const bool shift = shift_implicit();
   const auto& g = ghosts_;
   fill_operator_argument(r);
+  // the gradient pass; with the shifting's terms their row S_0 r is summed in the same loop
+  // (the same order as shift_row, so the same bits) and parked in out
+  const auto gradient_rows = [&](auto with_shift) {
+    constexpr bool kShift = decltype(with_shift)::value;
 #pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < nf; ++i) {
-    const double xi = px_[i], yi = py_[i], ri = op_r_[i];
-    double Gx = 0, Gy = 0;
-    const std::uint32_t* nb = nbr_.of(i);
-    const float* w = op_w_.data() + op_start_[i];
-    const std::uint32_t cnt = nbr_.count(i);
-    for (std::uint32_t k = 0; k < cnt; ++k) {
-      const std::uint32_t j = nb[k];
-      const double s = (op_r_[j] - ri) * static_cast<double>(w[k]);
-      Gx += s * (xi - px_[j]);
-      Gy += s * (yi - py_[j]);
+    for (std::size_t i = 0; i < nf; ++i) {
+      const double xi = px_[i], yi = py_[i], ri = op_r_[i];
+      double Gx = 0, Gy = 0, S = 0;
+      const std::uint32_t* nb = nbr_.of(i);
+      const float* w = op_w_.data() + op_start_[i];
+      const float* sc = kShift ? op_s_.data() + op_start_[i] : nullptr;
+      const std::uint32_t cnt = nbr_.count(i);
+      for (std::uint32_t k = 0; k < cnt; ++k) {
+        const std::uint32_t j = nb[k];
+        const double rj = op_r_[j];
+        const double s = (rj - ri) * static_cast<double>(w[k]);
+        Gx += s * (xi - px_[j]);
+        Gy += s * (yi - py_[j]);
+        if constexpr (kShift) S += static_cast<double>(sc[k]) * rj;
+      }
+      const double Lxx = L_[3 * i], Lxy = L_[3 * i + 1], Lyy = L_[3 * i + 2];
+      op_gx_[i] = Lxx * Gx + Lxy * Gy;
+      op_gy_[i] = Lxy * Gx + Lyy * Gy;
+      if constexpr (kShift) out[i] = S + op_sd_[i] * ri;
     }
-    const double Lxx = L_[3 * i], Lxy = L_[3 * i + 1], Lyy = L_[3 * i + 2];
-    op_gx_[i] = Lxx * Gx + Lxy * Gy;
-    op_gy_[i] = Lxy * Gx + Lyy * Gy;
-  }
+  };
+  if (shift)
+    gradient_rows(std::true_type{});
+  else
+    gradient_rows(std::false_type{});
 #pragma omp parallel for schedule(static)
   for (std::size_t k = 0; k < g.size(); ++k) {
     const std::size_t i = nf + k, s = g.src[k];
@@ -845,7 +857,7 @@ void Rhs::apply_delta(const double* r, double* out) {
           (op_r_[j] - ri) + 0.5 * ((gxi + op_gx_[j]) * (xi - px_[j]) + (gyi + op_gy_[j]) * (yi - py_[j]));
       acc += static_cast<double>(c[k]) * bracket;
     }
-    out[i] = shift ? acc + shift_row(i) : acc;
+    out[i] = shift ? acc + out[i] : acc;
   }
 }
 
