@@ -717,7 +717,7 @@ std::vector<std::string> Simulation::series_names() const {
                                 "E_V",     "E_V_turb", "E_delta", "E_shift", "E_tic",
                                 "E_hyd",   "E_wall",   "E_N",     "E_ext",   "E_diss",
                                 "E_diss_over_dE", "residual", "F_y", "y_tank", "v_tank",
-                                "a_tank",  "W_ext_dyn", "E_pc"};
+                                "a_tank",  "W_ext_dyn", "E_pc", "steps", "acoustic_steps"};
   if (coupled_) {
     n.push_back("E_tank_K");
     n.push_back("E_tank_spring");
@@ -743,7 +743,8 @@ std::vector<double> Simulation::series_row() const {
                            I_.E_V,    I_.E_V_turb, I_.E_delta, I_.E_shift, I_.E_tic,
                            I_.E_hyd,  I_.E_wall,   I_.E_N(),   I_.E_ext,   I_.E_diss(),
                            I_.E_diss() / dE_, R, Fy, k.y, k.v,
-                           k.a,       I_.W_ext_dyn, I_.E_pc};
+                           k.a,       I_.W_ext_dyn, I_.E_pc,
+                           static_cast<double>(steps_), acoustic_steps_};
   if (coupled_) {
     const double W = case_.tank.W;
     r.push_back(coupled_->kinetic_energy(tank_v_) / W);

@@ -205,7 +205,8 @@ class Simulation {
   void add_series_row(Series& series);  // and restarts the F_y averaging window
 
  public:
-  /// Column names of the output series (INTERFACE.md run.json `series`, plus E_pc).
+  /// Column names of the output series (INTERFACE.md run.json `series`, plus E_pc and the
+  /// step counts steps and acoustic_steps).
   std::vector<std::string> series_names() const;
   /// The series row at the current state. F_y is the mean wall force over the steps since
   /// the previous row (their impulse divided by their duration; the instantaneous force at

@@ -269,6 +269,17 @@ TEST_F(CliTest, RunWritesCompleteReports) {
     ASSERT_TRUE(s.contains(key)) << key;
     EXPECT_EQ(s[key].size(), rows) << key;
   }
+  // the step counts from t = 0: none at the first row, rising, and the run's totals at the last
+  ASSERT_TRUE(s.contains("steps") && s.contains("acoustic_steps"));
+  EXPECT_EQ(s["steps"][0].get<double>(), 0.0);
+  EXPECT_EQ(s["acoustic_steps"][0].get<double>(), 0.0);
+  for (std::size_t r = 1; r < rows; ++r) {
+    EXPECT_GT(s["steps"][r].get<double>(), s["steps"][r - 1].get<double>()) << r;
+    EXPECT_GT(s["acoustic_steps"][r].get<double>(), s["acoustic_steps"][r - 1].get<double>()) << r;
+  }
+  EXPECT_EQ(s["steps"][rows - 1].get<double>(), j["steps"].get<double>());
+  EXPECT_DOUBLE_EQ(s["acoustic_steps"][rows - 1].get<double>(),
+                   j["time_step"]["acoustic_steps"].get<double>());
   // series.csv: the same columns in a header row, then one line per row.
   std::istringstream csv(slurp(tmp_ / "r" / "series.csv"));
   std::string header, line;
