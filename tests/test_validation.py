@@ -96,6 +96,7 @@ class EndToEnd(unittest.TestCase):
         self.assertEqual(s["problems"], [])
         self.assertEqual(s["size"], {"forced_N": [8, 10], "coupled_N": 10, "reps": 2,
                                      "periods": 0.1, "seed": None})
+        self.assertEqual(s["sets"], [])
         self.assertEqual(set(s["studies"]), set(STUDIES))
         for name, st in s["studies"].items():
             self.assertTrue(st["done"], name)
@@ -217,6 +218,12 @@ class BadInput(unittest.TestCase):
         (["--dt-later", "0"], "--dt-later"),
         (["--rate", "fast"], "--rate"),
         (["stray"], "stray"),
+        (["--set", "numerics.N=30"], "numerics.N"),
+        (["--set", "time.periods=3"], "time.periods"),
+        (["--set", "numerics.integrator"], "--set"),
+        (["--set", "numerics.foo=1"], "numerics.foo"),
+        (["--set", "numerics.integrator=ark9"], "--set"),
+        (["--set"], "--set"),
     ]
 
     def test_bad_options_exit_2_with_one_line(self):
@@ -262,6 +269,46 @@ class BadInput(unittest.TestCase):
             self.assertAlmostEqual(steps(3), 9.0 * one, delta=0.01 * 9.0 * one)  # 3 digits printed
             self.assertAlmostEqual(steps(0.5), 0.5 * one, delta=0.01 * one)
             self.assertFalse(os.path.exists(os.path.join(tmp, "never")))
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+    def test_set_reaches_every_study_and_the_estimate_takes_the_integrators_model(self):
+        """--set is passed on to every slosh-study call; with an IMEX integrator the
+        estimate takes that integrator's dt model (printed in its header), unless --dt-mean
+        is given."""
+        tmp = tempfile.mkdtemp(prefix="slosh_test_validation_set_", dir=scratch_root())
+        try:
+            out = os.path.join(tmp, "never")
+            size = ["--N", "25,50", "--coupled-N", "50", "--reps", "1", "--periods", "1"]
+
+            def dry(*extra):
+                code, stdout, err = run_script("--slosh-study", EXE, "--out", out, "--dry-run",
+                                               *(size + list(extra)))
+                self.assertEqual(code, 0, err)
+                rows = [l.split() for l in stdout.splitlines()
+                        if l.strip().startswith("water-forced ") and l.split()[1] == "50"]
+                self.assertEqual(len(rows), 1, stdout)
+                return stdout, float(rows[0][3])
+
+            rk4_out, rk4_steps = dry()
+            sets = ["--set", "numerics.integrator=ark4", "--set", "numerics.fs_blend_layer=0.04"]
+            imex_out, imex_steps = dry(*sets)
+            commands = [l for l in imex_out.splitlines()
+                        if l.startswith("$ ") and " report " not in l]
+            self.assertEqual(len(commands), len(STUDIES), imex_out)
+            for line in commands:
+                self.assertIn(" --set numerics.integrator=ark4 --set numerics.fs_blend_layer=0.04",
+                              line)
+            self.assertNotIn("--set", "".join(l for l in rk4_out.splitlines() if l.startswith("$ ")))
+            head = [l for l in imex_out.splitlines() if l.startswith("Estimated cost")][0]
+            self.assertIn("ark4: rate", head)
+            dt1 = float(head.split("dt at N = 50 ")[1].split(" s")[0])
+            T = 1.0 / 6.51  # water-forced, f = 6.51 Hz
+            self.assertAlmostEqual(imex_steps, T / dt1, delta=0.01 * imex_steps)
+            self.assertNotAlmostEqual(imex_steps, rk4_steps, delta=0.1 * rk4_steps)
+            _, given = dry(*(sets + ["--dt-mean", "1e-5"]))
+            self.assertAlmostEqual(given, T / 1e-5, delta=0.01 * given)
+            self.assertFalse(os.path.exists(out), "a dry run wrote %s" % out)
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
 
