@@ -20,16 +20,26 @@ constexpr std::uint32_t kLanes = 8;
 // l = (k - k0) % kLanes, as one vectorised loop per kLanes (omp simd: the body must be
 // inlined and write its sums to lane l only). The lanes past k1 get j = self, the particle
 // itself, whose r_ii = 0 adds exactly zero to every pair sum.
-template <class Body>
+// After each block, block_done(k, m) is called with the block's first pair k and its number
+// of pairs m (the lanes l < m), e.g. to store what the body left per lane.
+template <class Body, class BlockDone>
 inline __attribute__((always_inline)) void lane_loop(const std::uint32_t* nb, std::uint32_t k0,
                                                      std::uint32_t k1, std::uint32_t self,
-                                                     Body&& body) {
+                                                     Body&& body, BlockDone&& block_done) {
   for (std::size_t k = k0; k < k1; k += kLanes) {
     const std::uint32_t* __restrict nbk = nb + k;  // readable: NeighbourList::kReadPad
     const std::size_t left = k1 - k;
 #pragma omp simd simdlen(8)
     for (std::size_t l = 0; l < kLanes; ++l) body(l, l < left ? nbk[l] : self);
+    block_done(k, left < kLanes ? left : std::size_t{kLanes});
   }
+}
+
+template <class Body>
+inline __attribute__((always_inline)) void lane_loop(const std::uint32_t* nb, std::uint32_t k0,
+                                                     std::uint32_t k1, std::uint32_t self,
+                                                     Body&& body) {
+  lane_loop(nb, k0, k1, self, body, [](std::size_t, std::size_t) {});
 }
 }  // namespace
 
@@ -739,38 +749,73 @@ void Rhs::prepare_delta(const double* x, const double* y, const double* u, const
   op_s_.resize(shift ? op_start_[nf] : 0);
   op_sd_.resize(shift ? nf : 0);
   const double Cd2 = std::pow(phys_.C_delta * phys_.l, 2);
+  const double eps2 = 1e-24 * phys_.h * phys_.h;  // coincident points, as pair_geometry
+  // the pair coefficients, kLanes pairs at a time (vectorised, as the pair passes): F_ij V_j
+  // (pass_renormalisation's gradient), delta_ij (-F_ij) V_j (pass_main's density diffusion)
+  // and, with the shifting's terms, the rho_j and rho_i parts of terms::continuity_shift. A
+  // coincident pair (and a padding lane, which takes i itself) has r_ij = 0 and gets zero.
+  // The two sums (the diffusion's diagonal and S_0's) run in lanes added in lane order.
+  const auto coefficients = [&](auto with_shift) {
+    constexpr bool kShift = decltype(with_shift)::value;
+    const double* __restrict px = px_.data();
+    const double* __restrict py = py_.data();
+    const double* __restrict pV = pV_.data();
+    const double* __restrict pnD = pnD_.data();
+    const double* __restrict pdux = pdux_.data();
+    const double* __restrict pduy = pduy_.data();
 #pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < nf; ++i) {
-    const double xi = px_[i], yi = py_[i], nDi = pnD_[i];
-    const double duxi = pdux_[i], duyi = pduy_[i];
-    double rate = 0, sdiag = 0;
-    const std::uint32_t* nb = nbr_.of(i);
-    float* w = op_w_.data() + op_start_[i];
-    float* c = op_c_.data() + op_start_[i];
-    float* sc = shift ? op_s_.data() + op_start_[i] : nullptr;
-    for (std::uint32_t k = 0; k < nbr_.count(i); ++k) {
-      const std::uint32_t j = nb[k];
-      // F_ij V_j and delta_ij (-F_ij) V_j, as pass_renormalisation and pass_main; a coincident
-      // pair has r_ij = 0, so its gradient coefficient multiplies zero and is stored as zero
-      terms::Pair q;
-      double ck = 0.0;
-      const bool apart = pair_geometry(xi, yi, j, q);
-      if (apart) ck = -Cd2 * terms::harmonic_mean(nDi, pnD_[j]) * q.F * q.Vj;
-      w[k] = apart ? static_cast<float>(q.F * q.Vj) : 0.0f;
-      c[k] = static_cast<float>(ck);
-      rate += ck;
-      if (shift) {  // terms::continuity_shift, linear in (rho_i, rho_j): its two parts
-        double sk = 0.0;
-        if (apart) {
-          sk = terms::continuity_shift(q, 0.0, 1.0, duxi, duyi, pdux_[j], pduy_[j]);
-          sdiag += terms::continuity_shift(q, 1.0, 0.0, duxi, duyi, pdux_[j], pduy_[j]);
-        }
-        sc[k] = static_cast<float>(sk);
+    for (std::size_t i = 0; i < nf; ++i) {
+      const double xi = px[i], yi = py[i], nDi = pnD[i];
+      const double duxi = pdux[i], duyi = pduy[i];
+      const std::uint32_t* nb = nbr_.of(i);
+      const std::uint32_t self = static_cast<std::uint32_t>(i);
+      const std::uint32_t cnt = nbr_.count(i);
+      float* __restrict w = op_w_.data() + op_start_[i];
+      float* __restrict c = op_c_.data() + op_start_[i];
+      float* __restrict sc = kShift ? op_s_.data() + op_start_[i] : nullptr;
+      alignas(64) double rate_l[kLanes] = {}, sdiag_l[kLanes] = {};
+      alignas(32) float wl[kLanes], cl[kLanes], sl[kLanes];  // one block's coefficients
+      lane_loop(
+          nb, 0, cnt, self,
+          [&](std::size_t l, std::uint32_t j) __attribute__((always_inline)) {
+            terms::Pair q;
+            q.rx = xi - px[j];
+            q.ry = yi - py[j];
+            q.r2 = q.rx * q.rx + q.ry * q.ry;
+            const double Vj = pV[j];
+            q.F = kernel_.F_masked(std::sqrt(q.r2));
+            q.fx = q.F * q.rx;
+            q.fy = q.F * q.ry;
+            q.Vj = q.r2 > eps2 ? Vj : 0.0;
+            const double FV = q.F * q.Vj;
+            const double ck = -Cd2 * terms::harmonic_mean(nDi, pnD[j]) * FV;
+            rate_l[l] += ck;
+            wl[l] = static_cast<float>(FV);
+            cl[l] = static_cast<float>(ck);
+            if constexpr (kShift) {
+              sl[l] = static_cast<float>(
+                  terms::continuity_shift(q, 0.0, 1.0, duxi, duyi, pdux[j], pduy[j]));
+              sdiag_l[l] += terms::continuity_shift(q, 1.0, 0.0, duxi, duyi, pdux[j], pduy[j]);
+            }
+          },
+          [&](std::size_t k, std::size_t m) __attribute__((always_inline)) {
+            std::copy(wl, wl + m, w + k);
+            std::copy(cl, cl + m, c + k);
+            if constexpr (kShift) std::copy(sl, sl + m, sc + k);
+          });
+      double rate = 0, sdiag = 0;
+      for (std::size_t l = 0; l < kLanes; ++l) {
+        rate += rate_l[l];
+        sdiag += sdiag_l[l];
       }
+      if constexpr (kShift) op_sd_[i] = sdiag;
+      rate_[i] = rate - sdiag;
     }
-    if (shift) op_sd_[i] = sdiag;
-    rate_[i] = rate - sdiag;
-  }
+  };
+  if (shift)
+    coefficients(std::true_type{});
+  else
+    coefficients(std::false_type{});
 }
 
 void Rhs::fill_operator_argument(const double* r) {
