@@ -478,7 +478,7 @@ inline __attribute__((always_inline)) bool Rhs::pair_geometry(double xi, double 
   q.rx = xi - px_[j];
   q.ry = yi - py_[j];
   q.r2 = q.rx * q.rx + q.ry * q.ry;
-  if (q.r2 <= 1e-24 * phys_.h * phys_.h) return false;  // coincident: grad W = 0
+  if (q.r2 <= coincident_r2()) return false;  // coincident: grad W = 0
   q.inv_r2 = 1.0 / q.r2;
   q.F = kernel_.F(std::sqrt(q.r2));
   q.fx = q.F * q.rx;
@@ -508,7 +508,7 @@ StageTotals Rhs::pass_main(const double* m, std::size_t nf, Derivatives& d,
   const double K_mu = K * mu_lam;
   const double K_rho_Cs2 = turb ? K * rho0 * Cs2 : 0.0;
   const double udiv = shift && phys_.u_div_du ? 1.0 : 0.0;
-  const double coincident2 = 1e-24 * phys_.h * phys_.h;  // as pair_geometry
+  const double coincident2 = coincident_r2();  // as pair_geometry
   // the shifting's continuity terms in the implicit part (numerics.implicit_shifting); at an
   // implicit stage their power is booked from the rate the stage integrates, not here
   const bool shift_imp = shift_implicit();
@@ -749,7 +749,7 @@ void Rhs::prepare_delta(const double* x, const double* y, const double* u, const
   op_s_.resize(shift ? op_start_[nf] : 0);
   op_sd_.resize(shift ? nf : 0);
   const double Cd2 = std::pow(phys_.C_delta * phys_.l, 2);
-  const double eps2 = 1e-24 * phys_.h * phys_.h;  // coincident points, as pair_geometry
+  const double eps2 = coincident_r2();  // coincident points, as pair_geometry
   // the pair coefficients, kLanes pairs at a time (vectorised, as the pair passes): F_ij V_j
   // (pass_renormalisation's gradient), delta_ij (-F_ij) V_j (pass_main's density diffusion)
   // and, with the shifting's terms, the rho_j and rho_i parts of terms::continuity_shift. A

@@ -227,6 +227,8 @@ class Rhs {
   // the geometry of pair (i, j) (r_ij, grad_i W_ij, V_j); false for coincident points, whose
   // grad W is zero. The one definition of a pair for pass_main and the diagnostics.
   bool pair_geometry(double xi, double yi, std::uint32_t j, terms::Pair& q) const;
+  // |r_ij|^2 at or below which two points count as coincident (grad W = 0)
+  double coincident_r2() const { return 1e-24 * phys_.h * phys_.h; }
 
   Physics phys_;
   WendlandC2 kernel_;
