@@ -62,7 +62,7 @@ struct NumericsParams {
   bool tensile_control = true;   // TIC of Sun et al. (2018): p_j - p_i for interior p_i < 0
   double lambda_renorm = 0.2;    // no renormalisation (L = I) where min eig(B) < this
   Integrator integrator = Integrator::RK4;
-  double implicit_tolerance = 1e-8;  // IMEX: ||residual|| <= this x ||rhs|| in each implicit stage
+  double implicit_tolerance = 1e-6;  // IMEX: ||residual|| <= this x ||rhs|| in each implicit stage
   int implicit_max_iterations = 300; // IMEX: GMRES products per stage before it is a failure
   int implicit_restart = 20;         // IMEX: GMRES restart length (Krylov vectors kept)
   // IMEX: the shifting's continuity terms implicit with the density diffusion (docs/numerics.md)

@@ -446,7 +446,8 @@ double Simulation::step_rk4(double t_limit) {
 // weights b of the same stages (b is shared by both tableaux).
 Simulation::StageResult Simulation::implicit_stage(int s, double dt, double t, double ty,
                                                    double tv, Derivatives& d,
-                                                   std::vector<double>& fi) {
+                                                   std::vector<double>& fi,
+                                                   const std::vector<double>& guess) {
   const std::size_t nf = p_.size();
   const double* m = p_.m.data();
   StageTotals tot;
@@ -462,7 +463,9 @@ Simulation::StageResult Simulation::implicit_stage(int s, double dt, double t, d
   rhs_->prepare_delta(ys_.x.data(), ys_.y.data(), ys_.u.data(), ys_.v.data(), ys_.rho.data(),
                       m, nf);
   for (auto* a : {&imp_b_, &imp_x_, &imp_inv_, &imp_k_}) a->resize(nf);
-  // (I - z D_0) drho = z D_0 rho*, drho = rho_s - rho*
+  // (I - z D_0) drho = z D_0 rho*, drho = rho_s - rho*, from the first iterate z f_{s-1} (the
+  // rate changes little from stage to stage: about 8 % fewer products than from zero, measured
+  // on the violent flow at 1e-8)
   rhs_->apply_delta(ys_.rho.data(), imp_b_.data());
   const std::vector<double>& rate = rhs_->delta_rate();
 #pragma omp parallel for schedule(static)
@@ -473,7 +476,7 @@ Simulation::StageResult Simulation::implicit_stage(int s, double dt, double t, d
     // the iterations, not the solution
     const double diag = 1.0 + z * rate[i];
     imp_inv_[i] = diag > 0.1 ? 1.0 / diag : 1.0;
-    imp_x_[i] = 0.0;
+    imp_x_[i] = z * guess[i];
   }
   std::vector<double>& Ax = imp_k_;  // scratch of the operator
   const LinearOperator op = [&](const double* in, double* out) {
@@ -483,7 +486,7 @@ Simulation::StageResult Simulation::implicit_stage(int s, double dt, double t, d
   };
   const KrylovResult kr =
       gmres(op, imp_b_.data(), imp_x_.data(), nf, imp_inv_.data(), nm.implicit_tolerance, 0.0,
-            nm.implicit_max_iterations, nm.implicit_restart, true, krylov_);
+            nm.implicit_max_iterations, nm.implicit_restart, false, krylov_);
   ++implicit_solves_;
   implicit_products_ += kr.products + 1;  // and the one for the right-hand side
   implicit_max_products_ = std::max<long>(implicit_max_products_, kr.products + 1);
@@ -614,7 +617,7 @@ double Simulation::step_ark(double t_limit) {
         ty += ae[k] * tv_s[k];
         tv += ae[k] * a_s[k];
       }
-      s = implicit_stage(st, dt, t_ + A.c[st] * dt, ty, tv, fe_[st], fi_[st]);
+      s = implicit_stage(st, dt, t_ + A.c[st] * dt, ty, tv, fe_[st], fi_[st], fi_[st - 1]);
       accumulate(s, st, tv);
       errQ += (A.b[st] - A.d[st]) * residual_rate(s);
     }

@@ -191,8 +191,9 @@ class Simulation {
   double step_ark(double t_limit);
   // IMEX: solves stage s's implicit density diffusion at the state ys_ (rho: the predictor)
   // and evaluates the stage there; returns the stage with d = its explicit derivatives.
+  // guess: the implicit rate of the stage before (z guess is GMRES's first iterate).
   StageResult implicit_stage(int s, double dt, double t, double ty, double tv, Derivatives& d,
-                             std::vector<double>& fi);
+                             std::vector<double>& fi, const std::vector<double>& guess);
   // One classifying stage at the current state (the fields and the force of that state).
   StageResult stage_at_current_state();
   // limit (may be null): which of the limits set it (StepLimit)

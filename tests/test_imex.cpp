@@ -159,6 +159,47 @@ TEST(ImexKrylov, GmresSolvesANonSymmetricSystemToItsTolerance) {
   EXPECT_GT(few.residual_norm, 1e-12 * few.rhs_norm);
 }
 
+// The implicit stages start GMRES from the stage before's rate: the tolerance stays relative to
+// ||b||, so a close first iterate needs fewer iterations, and one product for its residual.
+TEST(ImexKrylov, GmresFromAGuessStopsEarlierAtTheSameTolerance) {
+  const std::size_t n = 3000;
+  const TestSystem sys = make_system(n);
+  std::vector<double> x_true(n), b(n), inv(n), r(n);
+  for (std::size_t i = 0; i < n; ++i) x_true[i] = std::cos(0.37 * static_cast<double>(i));
+  sys.apply(x_true.data(), b.data());
+  for (std::size_t i = 0; i < n; ++i) inv[i] = 1.0 / sys.diag[i];
+  const LinearOperator op = [&](const double* in, double* out) { sys.apply(in, out); };
+  KrylovWork work;
+  const double tol = 1e-9;
+  std::vector<double> x0(n, 0.0);
+  const KrylovResult cold = gmres(op, b.data(), x0.data(), n, inv.data(), tol, 0.0, 2000, 20,
+                                  true, work);
+  ASSERT_TRUE(cold.converged);
+  // a first iterate off by 1e-4 of the solution, smooth like a stage's change of rate
+  std::vector<double> x(n);
+  for (std::size_t i = 0; i < n; ++i)
+    x[i] = x_true[i] * (1.0 + 1e-4 * std::sin(0.003 * static_cast<double>(i)));
+  const KrylovResult warm = gmres(op, b.data(), x.data(), n, inv.data(), tol, 0.0, 2000, 20,
+                                  false, work);
+  ASSERT_TRUE(warm.converged);
+  EXPECT_GE(warm.products, warm.iterations + 1) << "the guess's residual costs one product";
+  EXPECT_LT(warm.iterations, cold.iterations);
+  sys.apply(x.data(), r.data());
+  double rr = 0, bb = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    rr += (b[i] - r[i]) * (b[i] - r[i]);
+    bb += b[i] * b[i];
+  }
+  EXPECT_LE(std::sqrt(rr), 1.01 * tol * std::sqrt(bb)) << "same tolerance, relative to ||b||";
+  // the solution itself as the guess: converged without an iteration
+  std::vector<double> xs = x_true;
+  const KrylovResult exact = gmres(op, b.data(), xs.data(), n, inv.data(), 1e-6, 0.0, 2000, 20,
+                                   false, work);
+  EXPECT_TRUE(exact.converged);
+  EXPECT_EQ(exact.iterations, 0);
+  EXPECT_EQ(exact.products, 1);
+}
+
 TEST(ImexKrylov, GmresRestartsAndIsThreadIndependent) {
   const std::size_t n = 2000;
   const TestSystem sys = make_system(n);
