@@ -41,6 +41,27 @@ inline __attribute__((always_inline)) void lane_loop(const std::uint32_t* nb, st
                                                      Body&& body) {
   lane_loop(nb, k0, k1, self, body, [](std::size_t, std::size_t) {});
 }
+
+// The geometry of a pair inside a lane loop, branch-free (Rhs::pair_geometry is its scalar
+// twin): r_ij, |r_ij|^2, 1/|r_ij|^2, F_ij, grad_i W_ij = F r_ij and V_j. A coincident pair
+// (|r_ij|^2 <= eps2; a padding lane, j = i, too) gets F = 0, so every term carrying grad W
+// adds exactly zero; the kernel is evaluated unconditionally (no masked load).
+inline __attribute__((always_inline)) terms::Pair lane_pair(double xi, double yi, double xj,
+                                                            double yj, double Vj, double eps2,
+                                                            const WendlandC2& ker) {
+  terms::Pair q;
+  q.rx = xi - xj;
+  q.ry = yi - yj;
+  q.r2 = q.rx * q.rx + q.ry * q.ry;
+  const bool apart = q.r2 > eps2;
+  q.inv_r2 = 1.0 / (apart ? q.r2 : 1.0);
+  const double F = ker.F_masked(std::sqrt(q.r2));
+  q.F = apart ? F : 0.0;
+  q.fx = q.F * q.rx;
+  q.fy = q.F * q.ry;
+  q.Vj = Vj;
+  return q;
+}
 }  // namespace
 
 Physics Physics::from_case(const Case& c) {
@@ -565,17 +586,7 @@ StageTotals Rhs::pass_main(const double* m, std::size_t nf, Derivatives& d,
         const double* __restrict vyv = kGhost ? pvv_.data() : pv_.data();
         lane_loop(nb, k0, k1, self, [=](std::size_t l, std::uint32_t j)
                                         __attribute__((always_inline)) {
-          terms::Pair q;
-          q.rx = xi - x[j];
-          q.ry = yi - y[j];
-          q.r2 = q.rx * q.rx + q.ry * q.ry;
-          const bool apart = q.r2 > coincident2;
-          q.inv_r2 = 1.0 / (apart ? q.r2 : 1.0);
-          const double F = ker.F_masked(std::sqrt(q.r2));  // unconditional: no masked load
-          q.F = apart ? F : 0.0;
-          q.fx = q.F * q.rx;
-          q.fy = q.F * q.ry;
-          q.Vj = V[j];
+          const terms::Pair q = lane_pair(xi, yi, x[j], y[j], V[j], coincident2, ker);
           const double ujx = u[j], ujy = v[j];
           const double duxj = dux[j], duyj = duy[j];
           const double dc = terms::continuity(q, rhoi, ujx - ui, ujy - vi);
@@ -778,15 +789,7 @@ void Rhs::prepare_delta(const double* x, const double* y, const double* u, const
       lane_loop(
           nb, 0, cnt, self,
           [&](std::size_t l, std::uint32_t j) __attribute__((always_inline)) {
-            terms::Pair q;
-            q.rx = xi - px[j];
-            q.ry = yi - py[j];
-            q.r2 = q.rx * q.rx + q.ry * q.ry;
-            const double Vj = pV[j];
-            q.F = kernel_.F_masked(std::sqrt(q.r2));
-            q.fx = q.F * q.rx;
-            q.fy = q.F * q.ry;
-            q.Vj = q.r2 > eps2 ? Vj : 0.0;
+            const terms::Pair q = lane_pair(xi, yi, px[j], py[j], pV[j], eps2, kernel_);
             const double FV = q.F * q.Vj;
             const double ck = -Cd2 * terms::harmonic_mean(nDi, pnD[j]) * FV;
             rate_l[l] += ck;
