@@ -113,6 +113,7 @@ void visit_fields(CaseT& c, Visitor&& v) {
   v("numerics", "fs_lambda_layer", n.fs_lambda_layer);
   v("numerics", "fs_blend_surface", n.fs_blend_surface);
   v("numerics", "fs_blend_layer", n.fs_blend_layer);
+  v("numerics", "shift_relax", n.shift_relax);
   v("numerics", "tensile_control", n.tensile_control);
   v("numerics", "wall_reflection", n.wall_reflection);
   v("numerics", "wall_hydrostatic", n.wall_hydrostatic);
@@ -594,6 +595,14 @@ void validate_case(const Case& c) {
               num(2 * gap - n.fs_blend_surface) +
               "): the ramps would overlap",
           n.fs_blend_layer);
+  // tau at least the longest acoustic step cfl h / c0: with tau far below the step the
+  // explicit part of the split carries the stiff forcing du* / tau (measured: shift_relax 0.01
+  // fails the balance at the fourth step)
+  require(n.shift_relax == 0 || n.shift_relax >= n.cfl, "numerics.shift_relax",
+          "0 or >= numerics.cfl (" + num(n.cfl) + ")", n.shift_relax);
+  require(n.shift_relax == 0 || n.integrator != Integrator::RK4, "numerics.shift_relax",
+          "0 with numerics.integrator rk4 (the relaxed shifting velocity is an IMEX option)",
+          n.shift_relax);
   require(n.cfl > 0 && n.cfl <= 3, "numerics.cfl", "> 0 and <= 3", n.cfl);
   require(n.visc_factor > 0, "numerics.visc_factor", "> 0", n.visc_factor);
   require(n.implicit_tolerance > 0 && n.implicit_tolerance < 1, "numerics.implicit_tolerance",

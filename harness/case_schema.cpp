@@ -90,6 +90,10 @@ std::vector<CaseKeySpec> make_specs() {
        "(fs_blend_surface + fs_blend_layer) / 2 <= fs_lambda_layer - fs_lambda_surface", {}, "",
        "width in lambda of the smooth (C2) ramp that replaces the layer switch of delta u "
        "(tangential delta u only below fs_lambda_layer), centred on it; 0: the sharp class"},
+      {"numerics.shift_relax", "h/c0", any, any,
+       "0, or >= numerics.cfl with numerics.integrator ark3 or ark4", {}, "",
+       "IMEX: the shifting velocity relaxes to delta u over tau = shift_relax h / c0 (a state of "
+       "its own); 0 is delta u itself ([numerics.md](numerics.md#relaxed-shifting-velocity))"},
       {"numerics.tensile_control", "", any, any, "", {}, "",
        "tensile-instability control of Sun et al. (2018) for interior particles in tension"},
       {"numerics.wall_reflection", "", any, any, "", {}, "",

@@ -15,7 +15,7 @@ namespace slosh {
 namespace {
 
 constexpr char kMagic[8] = {'S', 'L', 'O', 'S', 'H', 'C', 'K', '\n'};
-constexpr std::uint32_t kFormat = 5;  // 2: the cursor holds the VTK interval; 3: kappa, IMEX counts; 4: time_step.limited_by; 5: the series' steps and acoustic_steps
+constexpr std::uint32_t kFormat = 6;  // 2: the cursor holds the VTK interval; 3: kappa, IMEX counts; 4: time_step.limited_by; 5: the series' steps and acoustic_steps; 6: the relaxed shifting velocity
 constexpr std::uint32_t kByteOrder = 0x01020304u;
 
 }  // namespace

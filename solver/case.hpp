@@ -56,6 +56,9 @@ struct NumericsParams {
   double fs_lambda_layer = 0.75;   // lambda below: surface layer, tangential delta u only
   double fs_blend_surface = 0;     // width in lambda of the smooth surface switch (0: sharp)
   double fs_blend_layer = 0;       // width in lambda of the smooth layer switch (0: sharp)
+  // IMEX: the shifting velocity relaxes to the model's delta u over tau = shift_relax h / c0,
+  // a state of its own (docs/numerics.md, "Relaxed shifting velocity"); 0 = delta u itself
+  double shift_relax = 0;
                                    // (both unused in the periodic box, which has no surface)
   bool wall_reflection = true;   // reflect spray that ends a step just beyond a wall
   bool wall_hydrostatic = true;  // ghost pressure p_s + rho_s f.(x_g - x_s) (Adami et al. 2012)

@@ -29,6 +29,10 @@ void Particles::permute(const std::vector<std::uint32_t>& order) {
   apply_order(v, order, tmp);
   apply_order(rho, order, tmp);
   apply_order(m, order, tmp);
+  if (!dux.empty()) {
+    apply_order(dux, order, tmp);
+    apply_order(duy, order, tmp);
+  }
   std::vector<std::int64_t> tmp_id;
   apply_order(id, order, tmp_id);
 }

@@ -13,6 +13,9 @@ struct Particles {
   std::vector<double> rho;     // density (kg/m^3)
   std::vector<double> m;       // mass per metre of depth (kg/m)
   std::vector<std::int64_t> id;  // stable particle identity (initial lattice order)
+  /// The relaxed shifting velocity (m/s; numerics.shift_relax > 0), a state of the IMEX
+  /// integrator; empty otherwise. resize() leaves it alone, permute() reorders it with the rest.
+  std::vector<double> dux, duy;
 
   std::size_t size() const { return x.size(); }
   void resize(std::size_t n);

@@ -422,6 +422,11 @@ void Rhs::pass_shifting(std::size_t nf) {
   }
   const double pref = -2.0 * phys_.h * phys_.shift_U;
   const double cap = phys_.shift_cap * phys_.shift_U;
+  const bool relaxed = ext_dux_ != nullptr;  // delta u is the given state; this is its target
+  if (relaxed) {
+    tdux_.resize(nf);
+    tduy_.resize(nf);
+  }
   const double knee = std::min(phys_.shift_cap_knee, 1.0) * cap;
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < nf; ++i) {
@@ -471,8 +476,15 @@ void Rhs::pass_shifting(std::size_t nf) {
       dux *= s;
       duy *= s;
     }
-    pdux_[i] = dux;
-    pduy_[i] = duy;
+    if (relaxed) {
+      tdux_[i] = dux;
+      tduy_[i] = duy;
+      pdux_[i] = ext_dux_[i];
+      pduy_[i] = ext_duy_[i];
+    } else {
+      pdux_[i] = dux;
+      pduy_[i] = duy;
+    }
   }
   copy_to_ghosts(nf, true);
 }

@@ -162,6 +162,16 @@ class Rhs {
   ///   S_0(r)_i = sum_j [(r_j - r_i) du_j + 2 r_i du_i] . grad_i W_ij V_j.
   void set_shift_implicit(bool on) { shift_implicit_ = on; }
   bool shift_implicit() const { return shift_implicit_ && !delta_in_rho_ && phys_.shifting; }
+  /// The relaxed shifting velocity (numerics.shift_relax): with dux, duy not null, every term
+  /// of the next evaluations uses these fluid shifting velocities (their ghosts mirrored) as
+  /// delta u, and the model's delta u at the evaluated state, the value they relax to, is in
+  /// shift_target_x/y. The arrays must stay valid until the next call; null is delta u itself.
+  void set_shift_state(const double* dux, const double* duy) {
+    ext_dux_ = dux;
+    ext_duy_ = duy;
+  }
+  const std::vector<double>& shift_target_x() const { return tdux_; }
+  const std::vector<double>& shift_target_y() const { return tduy_; }
   /// S_0(r) alone, of the prepared operator: the shifting's share of an implicit rate.
   void apply_shift(const double* r, double* out);
 
@@ -279,6 +289,10 @@ class Rhs {
   // diagonal sum_j (2 du_i - du_j) . grad_i W_ij V_j
   std::vector<float> op_s_;
   std::vector<double> op_sd_;
+  // the relaxed shifting velocity (set_shift_state) and the model's delta u it relaxes to
+  const double* ext_dux_ = nullptr;
+  const double* ext_duy_ = nullptr;
+  std::vector<double> tdux_, tduy_;
 };
 
 }  // namespace slosh

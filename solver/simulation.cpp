@@ -209,6 +209,18 @@ void Simulation::reorder() {
   grid.build(p_.x.data(), p_.y.data(), nf);
   p_.permute(grid.order());
   rhs_->invalidate_neighbours();
+  bind_shift_state();
+}
+
+bool Simulation::shift_relaxed() const {
+  return ark_ != nullptr && phys_.shifting && case_.numerics.shift_relax > 0.0;
+}
+
+void Simulation::bind_shift_state() {
+  if (shift_relaxed() && p_.dux.size() == p_.size() && !p_.dux.empty())
+    rhs_->set_shift_state(p_.dux.data(), p_.duy.data());
+  else
+    rhs_->set_shift_state(nullptr, nullptr);
 }
 
 // A particle that ends a step slightly beyond a wall is reflected specularly (position
@@ -562,9 +574,45 @@ double Simulation::step_ark(double t_limit) {
     tv_s[k] = tv;
     a_s[k] = sr.a_tank;
   };
+  // The relaxed shifting velocity du (numerics.shift_relax): d du/dt = (du*(y) - du) / tau with
+  // du* the model's shifting velocity at the state, -du / tau in the implicit tableau (a
+  // diagonal, solved exactly) and du* / tau in the explicit one. It starts as du* of the first
+  // state.
+  const bool relax = shift_relaxed();
+  const double inv_tau = relax ? phys_.c0 / (case_.numerics.shift_relax * phys_.h) : 0.0;
+  if (relax) {
+    if (p_.dux.size() != nf) {
+      rhs_->set_shift_state(nullptr, nullptr);
+      stage(p_.x.data(), p_.y.data(), p_.u.data(), p_.v.data(), p_.rho.data(), t_, tank_y_,
+            tank_v_, fe_[0], true);
+      p_.dux.assign(rhs_->shift_x().begin(), rhs_->shift_x().end());
+      p_.duy.assign(rhs_->shift_y().begin(), rhs_->shift_y().end());
+    }
+    for (auto* a : {&fedux_, &feduy_, &fidux_, &fiduy_}) {
+      a->resize(S);
+      for (auto& r : *a) r.resize(nf);
+    }
+    ysdux_.resize(nf);
+    ysduy_.resize(nf);
+    bind_shift_state();
+  }
+  // the two rates of du at stage k, whose du is (dx, dy), from the target of its evaluation
+  auto relax_rates = [&](int k, const double* dx, const double* dy) {
+    if (!relax) return;
+    const double* tx = rhs_->shift_target_x().data();
+    const double* ty = rhs_->shift_target_y().data();
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < nf; ++i) {
+      fedux_[k][i] = tx[i] * inv_tau;
+      feduy_[k][i] = ty[i] * inv_tau;
+      fidux_[k][i] = -dx[i] * inv_tau;
+      fiduy_[k][i] = -dy[i] * inv_tau;
+    }
+  };
   // stage 1 at the start state (explicit in both tableaux); the time step follows from it
   const StageResult s0 = stage(p_.x.data(), p_.y.data(), p_.u.data(), p_.v.data(),
                                p_.rho.data(), t_, tank_y_, tank_v_, fe_[0], true);
+  relax_rates(0, p_.dux.data(), p_.duy.data());
   fi_[0] = fe_[0].rho_delta;
   const double control = case_.numerics.dt_fixed > 0.0 ? 0.0 : case_.numerics.error_per_period;
   ynew_.resize(nf);
@@ -617,7 +665,22 @@ double Simulation::step_ark(double t_limit) {
         ty += ae[k] * tv_s[k];
         tv += ae[k] * a_s[k];
       }
+      if (relax) {  // du_s = (du_n + dt sum_k<s (ae fe + ai fi)) / (1 + gamma dt / tau)
+        const double den = 1.0 + dt * A.ai[st][st] * inv_tau;
+#pragma omp parallel for schedule(static)
+        for (std::size_t i = 0; i < nf; ++i) {
+          double hx = p_.dux[i], hy = p_.duy[i];
+          for (int k = 0; k < st; ++k) {
+            hx += ae[k] * fedux_[k][i] + ai[k] * fidux_[k][i];
+            hy += ae[k] * feduy_[k][i] + ai[k] * fiduy_[k][i];
+          }
+          ysdux_[i] = hx / den;
+          ysduy_[i] = hy / den;
+        }
+        rhs_->set_shift_state(ysdux_.data(), ysduy_.data());
+      }
       s = implicit_stage(st, dt, t_ + A.c[st] * dt, ty, tv, fe_[st], fi_[st], fi_[st - 1]);
+      relax_rates(st, ysdux_.data(), ysduy_.data());
       accumulate(s, st, tv);
       errQ += (A.b[st] - A.d[st]) * residual_rate(s);
     }
@@ -673,9 +736,25 @@ double Simulation::step_ark(double t_limit) {
     dt_err_ = dt * std::clamp(fac, 0.2, 1.5);
     if (ratio <= 4.0 || dt <= rk4_dt) break;
     ++rejected_steps_;
+    if (relax) bind_shift_state();  // the retry's first stage is the start state's
   }
   acoustic_steps_ += dt * (phys_.c0 + s0.tot.max_speed) / (case_.numerics.cfl * phys_.h);
   ++limited_by_[limit];
+  if (relax) {
+    double bw[ArkTableau::kMaxStages];
+    for (int k = 0; k < S; ++k) bw[k] = dt * A.b[k];
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < nf; ++i) {
+      double dx = p_.dux[i], dy = p_.duy[i];
+      for (int k = 0; k < S; ++k) {
+        dx += bw[k] * (fedux_[k][i] + fidux_[k][i]);
+        dy += bw[k] * (feduy_[k][i] + fiduy_[k][i]);
+      }
+      p_.dux[i] = dx;
+      p_.duy[i] = dy;
+    }
+    bind_shift_state();
+  }
   std::swap(p_.x, ynew_.x);
   std::swap(p_.y, ynew_.y);
   std::swap(p_.u, ynew_.u);
@@ -925,6 +1004,8 @@ void Simulation::save_state(ByteWriter& w) const {
   w.put_vector(p_.rho);
   w.put_vector(p_.m);
   w.put_vector(p_.id);
+  w.put_vector(p_.dux);  // the relaxed shifting velocity (empty without it)
+  w.put_vector(p_.duy);
 }
 
 void Simulation::load_state(ByteReader& r) {
@@ -951,6 +1032,10 @@ void Simulation::load_state(ByteReader& r) {
   q.rho = r.get_vector<double>();
   q.m = r.get_vector<double>();
   q.id = r.get_vector<std::int64_t>();
+  q.dux = r.get_vector<double>();
+  q.duy = r.get_vector<double>();
+  if (q.dux.size() != q.duy.size() || (!q.dux.empty() && q.dux.size() != q.x.size()))
+    throw std::runtime_error("its relaxed shifting velocity has the wrong length");
   for (const std::size_t k : {q.y.size(), q.u.size(), q.v.size(), q.rho.size(), q.m.size(),
                               q.id.size()})
     if (k != q.x.size()) throw std::runtime_error("particle arrays of unequal length");
@@ -970,6 +1055,7 @@ void Simulation::load_state(ByteReader& r) {
   }
   p_ = std::move(q);
   rhs_->invalidate_neighbours();
+  bind_shift_state();
 }
 
 }  // namespace slosh

@@ -203,6 +203,11 @@ class Simulation {
   double delta_limit(const StageResult& s) const;
   void reorder();
   void reflect_at_walls();
+  /// Whether the shifting velocity is a relaxed state (numerics.shift_relax > 0 with an IMEX
+  /// integrator and shifting on), and pointing the right-hand side at it (p_.dux, p_.duy, or
+  /// delta u itself while they are not set yet).
+  bool shift_relaxed() const;
+  void bind_shift_state();
   void add_series_row(Series& series);  // and restarts the F_y averaging window
 
  public:
@@ -281,6 +286,10 @@ class Simulation {
   std::vector<std::vector<double>> fi_;
   std::vector<double> imp_b_, imp_x_, imp_inv_, imp_k_, imp_s_;
   Derivatives ynew_;  // IMEX: the new state until the step is accepted
+  // IMEX with numerics.shift_relax: the stage values of the relaxed shifting velocity and, per
+  // stage, its explicit rate (the model's delta u at the stage) / tau and implicit rate -du / tau
+  std::vector<double> ysdux_, ysduy_;
+  std::vector<std::vector<double>> fedux_, feduy_, fidux_, fiduy_;
   KrylovWork krylov_;
 };
 

@@ -159,7 +159,7 @@ TEST(CaseJson, LayoutAndEnumsAsStrings) {
   // Every field of case.hpp is written: count them per group.
   EXPECT_EQ(j["tank"].size(), 8u);
   EXPECT_EQ(j["fluid"].size(), 6u);
-  EXPECT_EQ(j["numerics"].size(), 36u);
+  EXPECT_EQ(j["numerics"].size(), 37u);
   EXPECT_EQ(j["motion"].size(), 12u);
   EXPECT_EQ(j["time"].size(), 2u);
   EXPECT_EQ(j["ensemble"].size(), 4u);
@@ -354,6 +354,16 @@ TEST(CaseErrors, OtherRanges) {
                      {"numerics.fs_blend_surface", "layer threshold"});
   expect_input_error([] { from_text(R"({"numerics":{"fs_blend_layer":"wide"}})"); },
                      {"numerics.fs_blend_layer"});
+  expect_input_error(
+      [] { from_text(R"({"numerics":{"integrator":"ark4","shift_relax":-1}})"); },
+      {"numerics.shift_relax", ">= numerics.cfl"});
+  expect_input_error(
+      [] { from_text(R"({"numerics":{"integrator":"ark4","shift_relax":1}})"); },
+      {"numerics.shift_relax", ">= numerics.cfl (1.5)"});
+  // the relaxed shifting velocity is a state of the IMEX integrators only
+  expect_input_error([] { from_text(R"({"numerics":{"shift_relax":3}})"); },
+                     {"numerics.shift_relax", "rk4"});
+  EXPECT_NO_THROW(from_text(R"({"numerics":{"integrator":"ark4","shift_relax":3}})"));
   expect_input_error([] { from_text(R"({"numerics":{"fs_blend":0.1}})"); },
                      {"numerics.fs_blend"});  // the key of the single width is gone
   expect_input_error([] { from_text(R"({"tank":{"meniscus_angle_deg":90}})"); },

@@ -150,6 +150,14 @@ TEST(Checkpoint, ImexRunContinuesBitForBit) {
   check_stop_and_continue(c, 23);
 }
 
+TEST(Checkpoint, ImexRunWithRelaxedShiftingContinuesBitForBit) {
+  // numerics.shift_relax: the relaxed shifting velocity is part of the state
+  Case c = small_case("water-forced", 10, 0.3);
+  c.numerics.integrator = Integrator::ARK4;
+  c.numerics.shift_relax = 3;
+  check_stop_and_continue(c, 23);
+}
+
 TEST(Bytes, StreamingWriterWritesTheSameBytesAndChecksum) {
   // small values around the block boundary, an array longer than a block, a string
   std::vector<double> big(ByteWriter::kBlock / sizeof(double) + 3);

@@ -563,16 +563,22 @@ TEST(ImexRun, OneAndTwoThreadsGiveBitwiseIdenticalSeries) {
   expect_same_bits_on_one_and_two_threads(imex_case(Integrator::ARK3, 12, 0.3), 7);
 }
 
+// ARK4 at N = 12 on the smoothed model of docs/numerics.md ("Smooth surface switches")
+Case smoothed_model_case(double periods) {
+  Case c = imex_case(Integrator::ARK4, 12, periods);
+  c.numerics.fs_blend_surface = 0.1;
+  c.numerics.fs_blend_layer = 0.04;
+  c.numerics.shift_cap_knee = 0.8;
+  return c;
+}
+
 // numerics.implicit_shifting on the smoothed model (docs/numerics.md): through the release and
 // the first floor impact the balance holds, every step at the acoustic limit or the output
 // times, and the shifting's energy (its continuity part booked from the implicit rate) is that
 // of the explicit treatment of the same terms.
 TEST(ImexRun, ImplicitShiftingPassesTheBalanceAndBooksTheShiftingsEnergy) {
   auto smoothed = [](bool implicit_shifting, double periods = 0.6) {
-    Case c = imex_case(Integrator::ARK4, 12, periods);
-    c.numerics.fs_blend_surface = 0.1;
-    c.numerics.fs_blend_layer = 0.04;
-    c.numerics.shift_cap_knee = 0.8;
+    Case c = smoothed_model_case(periods);
     c.numerics.implicit_shifting = implicit_shifting;
     return c;
   };
@@ -590,6 +596,52 @@ TEST(ImexRun, ImplicitShiftingPassesTheBalanceAndBooksTheShiftingsEnergy) {
   EXPECT_NEAR(a.E_shift, b.E_shift, 0.05 * std::fabs(b.E_shift));
   EXPECT_NEAR(a.E_delta, b.E_delta, 0.05 * std::fabs(b.E_delta));
   expect_same_bits_on_one_and_two_threads(smoothed(true, 0.2), 1);
+}
+
+// numerics.shift_relax (docs/numerics.md, "Relaxed shifting velocity"): the shifting velocity
+// is a state that relaxes to the model's over tau. The balance holds with it (its terms are
+// booked with the du the state uses); the lag changes the shifting's and the density
+// diffusion's energies through the calm release by about a tenth (measured at N = 12 over
+// 0.6 T: E_shift -8 % and -10 %, E_delta -9 % and -13 % with tau 1.5 and 3 h/c0), the state
+// ends near its target, and 1 and 2 threads give the same bits.
+TEST(ImexRun, RelaxedShiftingVelocityFollowsTheModelsAndPassesTheBalance) {
+  auto smoothed = [](double relax, double periods = 0.6) {
+    Case c = smoothed_model_case(periods);
+    c.numerics.shift_relax = relax;
+    return c;
+  };
+  Simulation plain(smoothed(0.0), 1), fast(smoothed(1.5), 1), slow(smoothed(3.0), 1);
+  const RunResult rp = plain.run(), rf = fast.run(), rs = slow.run();
+  for (const RunResult* r : {&rp, &rf, &rs}) {
+    ASSERT_EQ(r->status, RunStatus::Ok) << r->message;
+    EXPECT_EQ(r->checked_steps, r->steps);
+    EXPECT_LE(r->max_abs_residual_over_dE, 1e-4);
+  }
+  EXPECT_TRUE(plain.particles().dux.empty());  // no state without the option
+  ASSERT_EQ(slow.particles().dux.size(), slow.particles().size());
+  const EnergyIntegrals& a = plain.integrals();
+  const EnergyIntegrals& b = fast.integrals();
+  ASSERT_GT(std::fabs(a.E_shift), 0.0);
+  const EnergyIntegrals& c = slow.integrals();
+  for (const EnergyIntegrals* r : {&b, &c}) {
+    EXPECT_NEAR(r->E_shift, a.E_shift, 0.15 * std::fabs(a.E_shift));
+    EXPECT_NEAR(r->E_delta, a.E_delta, 0.15 * std::fabs(a.E_delta));
+  }
+  // the longer lag moves them further from the plain scheme's
+  EXPECT_GT(std::fabs(c.E_shift - a.E_shift), std::fabs(b.E_shift - a.E_shift));
+  // the lagging state ends within a fraction of its target's spread of the model's du there
+  slow.refresh_fields();
+  const Particles& p = slow.particles();
+  const Rhs& rhs = slow.rhs();
+  double d2 = 0, t2 = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double tx = rhs.shift_target_x()[i], ty = rhs.shift_target_y()[i];
+    d2 += (p.dux[i] - tx) * (p.dux[i] - tx) + (p.duy[i] - ty) * (p.duy[i] - ty);
+    t2 += tx * tx + ty * ty;
+  }
+  ASSERT_GT(t2, 0.0);
+  EXPECT_LT(std::sqrt(d2 / t2), 0.3);  // measured: 0.1
+  expect_same_bits_on_one_and_two_threads(smoothed(3.0, 0.2), 1);
 }
 
 }  // namespace
