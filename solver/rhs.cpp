@@ -387,6 +387,8 @@ void Rhs::pass_renormalisation(std::size_t nf) {
 // threshold) is a jump of the continuity equation's grid-scale density source; the stiff density
 // diffusion answers it with a transient that an implicit stage resolves only to its stage
 // order (docs/numerics.md, "Smooth surface switches").
+// With a relaxed shifting velocity (set_shift_state, numerics.shift_relax) the du above is only
+// the target, kept in tdux_/tduy_; the terms take the given state's du instead.
 // The prefactor is the velocity form of Sun et al. (2019) as MODEL.md gives it; the position
 // shift of Sun et al. (2017), -CFL Ma (2h)^2 S_i per step, read as a velocity with
 // dt = CFL h / c0, would be twice as strong. Public implementations of the 2019 law use 2h U_max
