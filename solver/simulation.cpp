@@ -735,8 +735,7 @@ double Simulation::step_ark(double t_limit) {
     const double fac = ratio > 0.0 ? std::pow(0.5 / ratio, 1.0 / A.embedded_order) : 1.5;
     dt_err_ = dt * std::clamp(fac, 0.2, 1.5);
     if (ratio <= 4.0 || dt <= rk4_dt) break;
-    ++rejected_steps_;
-    if (relax) bind_shift_state();  // the retry's first stage is the start state's
+    ++rejected_steps_;  // the retry reuses stage 1; each later stage sets its own du
   }
   acoustic_steps_ += dt * (phys_.c0 + s0.tot.max_speed) / (case_.numerics.cfl * phys_.h);
   ++limited_by_[limit];
