@@ -273,13 +273,14 @@ class BadInput(unittest.TestCase):
             shutil.rmtree(tmp, ignore_errors=True)
 
     def test_set_reaches_every_study_and_the_estimate_takes_the_integrators_model(self):
-        """--set is passed on to every slosh-study call; with an IMEX integrator the
-        estimate takes that integrator's dt model (printed in its header), unless --dt-mean
-        is given."""
+        """--set is passed on to every slosh-study call; the estimate takes the dt model of
+        each level's integrator (printed in its header): the case files' IMEX integrator with
+        a relaxed shifting velocity, the plain IMEX one, RK4, unless --dt-mean is given."""
         tmp = tempfile.mkdtemp(prefix="slosh_test_validation_set_", dir=scratch_root())
         try:
             out = os.path.join(tmp, "never")
             size = ["--N", "25,50", "--coupled-N", "50", "--reps", "1", "--periods", "1"]
+            T = 1.0 / 6.51  # water-forced, f = 6.51 Hz
 
             def dry(*extra):
                 code, stdout, err = run_script("--slosh-study", EXE, "--out", out, "--dry-run",
@@ -288,25 +289,33 @@ class BadInput(unittest.TestCase):
                 rows = [l.split() for l in stdout.splitlines()
                         if l.strip().startswith("water-forced ") and l.split()[1] == "50"]
                 self.assertEqual(len(rows), 1, stdout)
-                return stdout, float(rows[0][3])
+                head = [l for l in stdout.splitlines() if l.startswith("Estimated cost")][0]
+                return stdout, float(rows[0][3]), head
 
-            rk4_out, rk4_steps = dry()
-            sets = ["--set", "numerics.integrator=ark4", "--set", "numerics.fs_blend_layer=0.04"]
-            imex_out, imex_steps = dry(*sets)
+            def first_dt(head):
+                return float(head.split("dt at N = 50 ")[1].split(" s")[0])
+
+            relax_out, relax_steps, head = dry()
+            self.assertNotIn("--set", "".join(l for l in relax_out.splitlines()
+                                              if l.startswith("$ ")))
+            self.assertIn("ark4 with shift_relax: rate", head)
+            self.assertAlmostEqual(relax_steps, T / first_dt(head), delta=0.01 * relax_steps)
+            sets = ["--set", "numerics.shift_relax=0", "--set", "numerics.fs_blend_layer=0.04"]
+            imex_out, imex_steps, head = dry(*sets)
             commands = [l for l in imex_out.splitlines()
                         if l.startswith("$ ") and " report " not in l]
             self.assertEqual(len(commands), len(STUDIES), imex_out)
             for line in commands:
-                self.assertIn(" --set numerics.integrator=ark4 --set numerics.fs_blend_layer=0.04",
+                self.assertIn(" --set numerics.shift_relax=0 --set numerics.fs_blend_layer=0.04",
                               line)
-            self.assertNotIn("--set", "".join(l for l in rk4_out.splitlines() if l.startswith("$ ")))
-            head = [l for l in imex_out.splitlines() if l.startswith("Estimated cost")][0]
             self.assertIn("ark4: rate", head)
-            dt1 = float(head.split("dt at N = 50 ")[1].split(" s")[0])
-            T = 1.0 / 6.51  # water-forced, f = 6.51 Hz
-            self.assertAlmostEqual(imex_steps, T / dt1, delta=0.01 * imex_steps)
+            self.assertAlmostEqual(imex_steps, T / first_dt(head), delta=0.01 * imex_steps)
+            self.assertNotAlmostEqual(imex_steps, relax_steps, delta=0.05 * relax_steps)
+            _, rk4_steps, head = dry(*(sets + ["--set", "numerics.integrator=rk4"]))
+            self.assertIn("rk4: rate", head)
+            self.assertAlmostEqual(rk4_steps, T / first_dt(head), delta=0.01 * rk4_steps)
             self.assertNotAlmostEqual(imex_steps, rk4_steps, delta=0.1 * rk4_steps)
-            _, given = dry(*(sets + ["--dt-mean", "1e-5"]))
+            _, given, _ = dry(*(sets + ["--dt-mean", "1e-5"]))
             self.assertAlmostEqual(given, T / 1e-5, delta=0.01 * given)
             self.assertFalse(os.path.exists(out), "a dry run wrote %s" % out)
         finally:
