@@ -249,7 +249,7 @@ class BadInput(unittest.TestCase):
 
     def test_estimate_takes_the_first_period_and_the_later_ones_at_their_own_dt(self):
         """steps per member = T / dt1 + (periods - 1) T / dt2 at N = 50 (dt scaled by
-        (50/N)^0.6 elsewhere): with dt2 = dt1 / 4, 3 periods cost 9 first periods, and
+        (50/N)^e elsewhere): with dt2 = dt1 / 4, 3 periods cost 9 first periods, and
         half a period half of one."""
         tmp = tempfile.mkdtemp(prefix="slosh_test_validation_est_", dir=scratch_root())
         try:
