@@ -1325,22 +1325,8 @@ def main(argv):
             print("%s: %s: no report JSON (convergence.json, ensemble.json or run.json)" % (PROG, d),
                   file=sys.stderr)
             return 2
-    mpl_tmp = None
-    if not os.environ.get("MPLCONFIGDIR"):
-        mpl_tmp = tempfile.mkdtemp(prefix="slosh-mpl-")
-        os.environ["MPLCONFIGDIR"] = mpl_tmp
-    global np, plt
-    try:
-        try:
-            import numpy
-            import matplotlib
-            matplotlib.use("Agg")
-            import matplotlib.pyplot
-        except ImportError as e:
-            print("%s: matplotlib and numpy are required (Debian: apt-get install python3-matplotlib "
-                  "python3-numpy; run with /usr/bin/python3): %s" % (PROG, e), file=sys.stderr)
-            return 3
-        np, plt = numpy, matplotlib.pyplot
+
+    def body():
         for d in args:
             try:
                 path = write_report(d)
@@ -1349,10 +1335,34 @@ def main(argv):
                 return 2
             print(path)
         return 0
+
+    return run_with_matplotlib(body, PROG)
+
+
+def run_with_matplotlib(body, prog):
+    """body() with numpy and matplotlib.pyplot (Agg backend) imported into this module's np
+    and plt, and MPLCONFIGDIR pointed at a temporary folder when unset (so that nothing is
+    written to the home directory); its exit code, or 3 when they cannot be imported."""
+    global np, plt
+    mpl_tmp = None
+    if not os.environ.get("MPLCONFIGDIR"):
+        mpl_tmp = tempfile.mkdtemp(prefix="slosh-mpl-")
+        os.environ["MPLCONFIGDIR"] = mpl_tmp
+    try:
+        try:
+            import numpy
+            import matplotlib
+            matplotlib.use("Agg")
+            import matplotlib.pyplot
+        except ImportError as e:
+            print("%s: matplotlib and numpy are required (Debian: apt-get install python3-matplotlib "
+                  "python3-numpy; run with /usr/bin/python3): %s" % (prog, e), file=sys.stderr)
+            return 3
+        np, plt = numpy, matplotlib.pyplot
+        return body()
     finally:
         if mpl_tmp:
             shutil.rmtree(mpl_tmp, ignore_errors=True)
-
 
 if __name__ == "__main__":
     sys.exit(main(sys.argv))

@@ -26,6 +26,9 @@ STUDIES = {"water-forced": "convergence", "oil-forced": "convergence",
            "water-coupled": "ensemble", "oil-coupled": "ensemble"}
 FINDINGS = {"water_dissipation_shares", "oil_laminar_share", "water_convergence",
             "oil_convergence", "W_ext_dyn_vs_experiment", "coupled_tank_motion"}
+FIGURES = ["finding1-water-shares.png", "finding2-oil-shares.png",
+           "finding3-water-convergence.png", "finding4-oil-convergence.png",
+           "finding5-work.png", "finding6-coupled-tank.png"]
 
 
 def scratch_root():
@@ -122,6 +125,13 @@ class EndToEnd(unittest.TestCase):
         self.assertFalse(s["findings"]["W_ext_dyn_vs_experiment"]["comparable"])
         tank = s["studies"]["water-coupled"]["levels"][0]["tank"]
         self.assertAlmostEqual(tank["rigid_liquid_frequency_hz"], 6.510, places=3)
+        # one figure per finding, each a PNG that was drawn (not an empty file)
+        for name in FIGURES:
+            png = os.path.join(self.out, "findings", name)
+            self.assertTrue(os.path.isfile(png), png)
+            with open(png, "rb") as f:
+                self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n", png)
+            self.assertGreater(os.path.getsize(png), 10000, png)
 
     def test_2_second_invocation_resumes(self):
         runs = member_runs(self.out)
@@ -184,6 +194,7 @@ class EndToEnd(unittest.TestCase):
             self.assertTrue(os.path.isfile(os.path.join(dest, name, kind + ".json")))
             self.assertTrue(os.path.isfile(os.path.join(dest, name, "report.html")))
             self.assertTrue(glob.glob(os.path.join(dest, name, "*.png")))
+        self.assertEqual(sorted(os.listdir(os.path.join(dest, "findings"))), sorted(FIGURES))
         self.assertEqual(glob.glob(os.path.join(dest, "**", "*.csv"), recursive=True), [])
         cut = read_json(os.path.join(dest, "water-forced", "N10", "members", "0", "run.json"))
         self.assertNotIn("series", cut)
@@ -246,6 +257,29 @@ class BadInput(unittest.TestCase):
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
 
+    def test_figures_refuse_a_folder_without_a_summary(self):
+        """figures.py: no argument, a folder without validation.json, or a malformed one:
+        exit 2, one line on stderr, nothing written."""
+        tmp = tempfile.mkdtemp(prefix="slosh_test_validation_fig_", dir=scratch_root())
+        try:
+            script = os.path.join(SOURCE, "studies", "validation", "figures.py")
+            bad = os.path.join(tmp, "bad")
+            os.makedirs(bad)
+            with open(os.path.join(bad, "validation.json"), "w") as f:
+                f.write("{\"schema\": \"slosh-validation.summary/1\", \"findings\": [")
+            for args, what in (([], "usage"), ([tmp], "validation.json"),
+                               ([bad], "validation.json")):
+                with self.subTest(args=args):
+                    r = subprocess.run(["/usr/bin/python3", script] + args, capture_output=True,
+                                       text=True, timeout=120)
+                    self.assertEqual(r.returncode, 2, r.stderr)
+                    lines = r.stderr.strip().splitlines()
+                    self.assertEqual(len(lines), 1, r.stderr)
+                    self.assertIn(what, lines[0])
+            self.assertEqual(sorted(os.listdir(tmp)), ["bad"])
+            self.assertEqual(os.listdir(bad), ["validation.json"])
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
 
     def test_estimate_takes_the_first_period_and_the_later_ones_at_their_own_dt(self):
         """steps per member = T / dt1 + (periods - 1) T / dt2 at N = 50 (dt scaled by
