@@ -40,6 +40,7 @@ constexpr EnumName<Integrator> kIntegratorNames[] = {
     {Integrator::RK4, "rk4"},
     {Integrator::ARK3, "ark3"},
     {Integrator::ARK4, "ark4"},
+    {Integrator::ARK5, "ark5"},
 };
 constexpr EnumName<MotionLawKind> kLawNames[] = {
     {MotionLawKind::DampedCosine, "damped-cosine"},

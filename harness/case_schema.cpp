@@ -91,7 +91,7 @@ std::vector<CaseKeySpec> make_specs() {
        "width in lambda of the smooth (C2) ramp that replaces the layer switch of delta u "
        "(tangential delta u only below fs_lambda_layer), centred on it; 0: the sharp class"},
       {"numerics.shift_relax", "h/c0", any, any,
-       "0, or >= numerics.cfl with numerics.integrator ark3 or ark4", {}, "",
+       "0, or >= numerics.cfl with numerics.integrator ark3, ark4 or ark5", {}, "",
        "IMEX: the shifting velocity relaxes to delta u over tau = shift_relax h / c0 (a state of "
        "its own); 0 is delta u itself ([numerics.md](numerics.md#relaxed-shifting-velocity))"},
       {"numerics.tensile_control", "", any, any, "", {}, "",
@@ -102,7 +102,7 @@ std::vector<CaseKeySpec> make_specs() {
        "hydrostatic correction of the wall-ghost pressure (Adami et al. 2012)"},
       {"numerics.lambda_renorm", "-", ge(0), lt(1), "", {}, "",
        "no renormalisation (L = I) where the smallest eigenvalue of B is below this"},
-      {"numerics.integrator", "", any, any, "", {"rk4", "ark3", "ark4"}, "",
+      {"numerics.integrator", "", any, any, "", {"rk4", "ark3", "ark4", "ark5"}, "",
        "time integration ([numerics.md](numerics.md)); the ark schemes are experimental"},
       {"numerics.implicit_tolerance", "-", gt(0), lt(1), "", {}, "",
        "IMEX: relative residual of each implicit stage solve"},

@@ -11,8 +11,8 @@ enum class WallCondition { FreeSlip, NoSlip };
 
 /// Time integration (MODEL.md section 7; docs/numerics.md, "Time step of RK4"): classical RK4 with every term
 /// explicit, or an additive Runge-Kutta scheme of Kennedy & Carpenter (2003) with the density
-/// diffusion implicit (solver/tableau.hpp): ARK3(2)4L[2]SA or ARK4(3)6L[2]SA.
-enum class Integrator { RK4, ARK3, ARK4 };
+/// diffusion implicit (solver/tableau.hpp): ARK3(2)4L[2]SA, ARK4(3)6L[2]SA or ARK5(4)8L[2]SA.
+enum class Integrator { RK4, ARK3, ARK4, ARK5 };
 
 struct TankParams {
   double L = 0.10;                 // width (x)

@@ -59,6 +59,7 @@ Simulation::Simulation(const Case& c, std::uint64_t seed)
   rhs_ = std::make_unique<Rhs>(phys_);
   if (c.numerics.integrator == Integrator::ARK3) ark_ = &ark3_tableau();
   if (c.numerics.integrator == Integrator::ARK4) ark_ = &ark4_tableau();
+  if (c.numerics.integrator == Integrator::ARK5) ark_ = &ark5_tableau();
   rhs_->set_delta_in_rho(ark_ == nullptr);
   rhs_->set_shift_implicit(ark_ != nullptr && case_.numerics.implicit_shifting);
   p_ = initial_particles(c, phys_.dr, seed);

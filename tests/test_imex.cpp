@@ -4,6 +4,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <string>
@@ -36,14 +37,83 @@ void matvec(const Mat& A, const double* x, double* y, int s) {
   }
 }
 
-// Order conditions up to order 4 of each tableau and of their coupling (Kennedy & Carpenter
-// 2003, section 3: every tree with its vertices coloured explicit or implicit), row sums,
-// explicitness of ae, the ESDIRK structure and stiff accuracy of ai.
+// Order conditions of each tableau and of their coupling (Kennedy & Carpenter 2003, section 3:
+// every tree with its vertices coloured explicit or implicit; b and c are shared, so a tree's
+// colourings are the choices of ae or ai for each of its matrices), up to the scheme's order for
+// the weights b and up to the embedded order for the weights d; row sums, explicitness of ae,
+// the ESDIRK structure and stiff accuracy of ai.
+void check_weights(const ArkTableau& t, const double* b, int order, const char* which) {
+  SCOPED_TRACE(which);
+  const int s = t.stages;
+  const double tol = 1e-12;
+  using Vec = std::array<double, ArkTableau::kMaxStages>;
+  const auto had = [s](const Vec& x, const Vec& y) {
+    Vec r{};
+    for (int i = 0; i < s; ++i) r[i] = x[i] * y[i];
+    return r;
+  };
+  const auto mul = [s](const Mat& A, const Vec& x) {
+    Vec r{};
+    matvec(A, x.data(), r.data(), s);
+    return r;
+  };
+  const auto bdot = [&](const Vec& x) { return dot(b, x.data(), s); };
+  Vec one{}, c{};
+  for (int i = 0; i < s; ++i) {
+    one[i] = 1.0;
+    c[i] = t.c[i];
+  }
+  const Vec c2 = had(c, c), c3 = had(c2, c);
+  EXPECT_NEAR(bdot(one), 1.0, tol);
+  if (order >= 2) {
+    EXPECT_NEAR(bdot(c), 0.5, tol);
+  }
+  if (order >= 3) {
+    EXPECT_NEAR(bdot(c2), 1.0 / 3.0, tol);
+  }
+  if (order >= 4) {
+    EXPECT_NEAR(bdot(c3), 0.25, tol);
+  }
+  if (order >= 5) {
+    EXPECT_NEAR(bdot(had(c3, c)), 0.2, tol);
+  }
+  const Mat* As[2] = {&t.ae, &t.ai};
+  for (const Mat* A1 : As) {
+    const Vec Ac = mul(*A1, c), Ac2 = mul(*A1, c2), Ac3 = mul(*A1, c3);
+    if (order >= 3) {
+      EXPECT_NEAR(bdot(Ac), 1.0 / 6.0, tol);
+    }
+    if (order >= 4) {
+      EXPECT_NEAR(bdot(had(c, Ac)), 1.0 / 8.0, tol);
+      EXPECT_NEAR(bdot(Ac2), 1.0 / 12.0, tol);
+    }
+    if (order >= 5) {
+      EXPECT_NEAR(bdot(had(c2, Ac)), 1.0 / 10.0, tol);
+      EXPECT_NEAR(bdot(had(c, Ac2)), 1.0 / 15.0, tol);
+      EXPECT_NEAR(bdot(Ac3), 1.0 / 20.0, tol);
+    }
+    for (const Mat* A2 : As) {
+      const Vec A2c = mul(*A2, c);
+      if (order >= 4) {
+        EXPECT_NEAR(bdot(mul(*A1, A2c)), 1.0 / 24.0, tol);
+      }
+      if (order < 5) continue;
+      EXPECT_NEAR(bdot(had(Ac, A2c)), 1.0 / 20.0, tol);
+      EXPECT_NEAR(bdot(had(c, mul(*A1, A2c))), 1.0 / 30.0, tol);
+      EXPECT_NEAR(bdot(mul(*A1, had(c, A2c))), 1.0 / 40.0, tol);
+      EXPECT_NEAR(bdot(mul(*A1, mul(*A2, c2))), 1.0 / 60.0, tol);
+      for (const Mat* A3 : As) {
+        EXPECT_NEAR(bdot(mul(*A1, mul(*A2, mul(*A3, c)))), 1.0 / 120.0, tol);
+      }
+    }
+  }
+}
+
 void check_tableau(const ArkTableau& t) {
   SCOPED_TRACE(t.name);
   const int s = t.stages;
+  ASSERT_LE(s, ArkTableau::kMaxStages);
   const double tol = 1e-12;
-  double c2[ArkTableau::kMaxStages], c3[ArkTableau::kMaxStages];
   for (int i = 0; i < s; ++i) {
     double re = 0, ri = 0;
     for (int j = 0; j < s; ++j) {
@@ -62,38 +132,19 @@ void check_tableau(const ArkTableau& t) {
     if (i > 0) {
       EXPECT_NEAR(t.ai[i][i], t.ai[1][1], tol) << "constant diagonal";
     }
-    c2[i] = t.c[i] * t.c[i];
-    c3[i] = c2[i] * t.c[i];
   }
   EXPECT_EQ(t.ai[0][0], 0.0);
-  double one[ArkTableau::kMaxStages];
-  std::fill(one, one + s, 1.0);
-  EXPECT_NEAR(dot(t.b, one, s), 1.0, tol);
-  EXPECT_NEAR(dot(t.b, t.c, s), 0.5, tol);
-  EXPECT_NEAR(dot(t.b, c2, s), 1.0 / 3.0, tol);
-  const Mat* As[2] = {&t.ae, &t.ai};
-  for (const Mat* A1 : As) {
-    double Ac[ArkTableau::kMaxStages], Ac2[ArkTableau::kMaxStages];
-    matvec(*A1, t.c, Ac, s);
-    matvec(*A1, c2, Ac2, s);
-    EXPECT_NEAR(dot(t.b, Ac, s), 1.0 / 6.0, tol);
-    if (t.order < 4) continue;
-    EXPECT_NEAR(dot(t.b, c3, s), 0.25, tol);
-    double cAc[ArkTableau::kMaxStages];
-    for (int i = 0; i < s; ++i) cAc[i] = t.c[i] * Ac[i];
-    EXPECT_NEAR(dot(t.b, cAc, s), 1.0 / 8.0, tol);
-    EXPECT_NEAR(dot(t.b, Ac2, s), 1.0 / 12.0, tol);
-    for (const Mat* A2 : As) {
-      double AAc[ArkTableau::kMaxStages];
-      matvec(*A2, Ac, AAc, s);
-      EXPECT_NEAR(dot(t.b, AAc, s), 1.0 / 24.0, tol);
-    }
-    // b . (c o (A c)) with the c of the other tableau is the same c: nothing more to check
-  }
+  check_weights(t, t.b, t.order, "b");
+  check_weights(t, t.d, t.embedded_order, "d");
+  // the embedded weights differ from b at the scheme's order: d does not satisfy b's conditions
+  double dc[ArkTableau::kMaxStages];
+  for (int i = 0; i < s; ++i) dc[i] = std::pow(t.c[i], t.order - 1);
+  EXPECT_GT(std::fabs(dot(t.d, dc, s) - 1.0 / t.order), 1e-6);
 }
 
 TEST(ImexTableau, Ark3SatisfiesItsOrderConditions) { check_tableau(ark3_tableau()); }
 TEST(ImexTableau, Ark4SatisfiesItsOrderConditions) { check_tableau(ark4_tableau()); }
+TEST(ImexTableau, Ark5SatisfiesItsOrderConditions) { check_tableau(ark5_tableau()); }
 
 // ------------------------------------------------------------------ GMRES
 
@@ -402,15 +453,22 @@ double residual_at(Integrator integ, double dt) {
 }
 
 TEST(ImexRun, ResidualFallsAtTheSchemesOrderUnderDtHalving) {
-  for (Integrator integ : {Integrator::ARK3, Integrator::ARK4}) {
+  // the residual of a step is of order dt^(p+1), over a fixed time dt^p: 2^p when halved.
+  // ARK5 is held to order 4: on this case it falls as ARK4 does (measured over dt = 1.6e-4,
+  // 8e-5, 4e-5, 2e-5 s: ratios 56, 18, 25 against ARK4's 24, 29, 28), order reduction of the
+  // stiff density diffusion; its residual is smaller at equal dt (docs/numerics.md, "ark5")
+  double fine[3] = {};
+  int k = 0;
+  for (Integrator integ : {Integrator::ARK3, Integrator::ARK4, Integrator::ARK5}) {
     const int order = integ == Integrator::ARK3 ? 3 : 4;
     const double a = residual_at(integ, 8e-5), b = residual_at(integ, 4e-5);
-    SCOPED_TRACE(order);
+    SCOPED_TRACE(k);
     EXPECT_GT(a, 0.0);
-    // the residual of a step is of order dt^(p+1), over a fixed time dt^p: 2^p when halved
     EXPECT_GE(a / b, 0.7 * std::pow(2.0, order)) << a << " -> " << b;
     EXPECT_LE(b, 1e-5);
+    fine[k++] = b;
   }
+  EXPECT_LT(fine[2], 0.7 * fine[1]) << "ARK5 " << fine[2] << " against ARK4 " << fine[1];
 }
 
 TEST(ImexRun, ViolentRunPassesTheBalanceAtTheAcousticStep) {
@@ -644,5 +702,23 @@ TEST(ImexRun, RelaxedShiftingVelocityFollowsTheModelsAndPassesTheBalance) {
   expect_same_bits_on_one_and_two_threads(smoothed(3.0, 0.2), 1);
 }
 
+// ARK5 with the validation study's numerics (the smoothed model, shift_relax 1.5) through the
+// calm release: the balance holds far below the step-size control's budget, every step at the
+// acoustic limit or the output times (no impact yet), and 1 and 2 threads give the same bits.
+TEST(ImexRun, Ark5WithTheRelaxedShiftingPassesTheBalanceOnAnyThreadCount) {
+  Case c = smoothed_model_case(0.3);
+  c.numerics.integrator = Integrator::ARK5;
+  c.numerics.shift_relax = 1.5;
+  Simulation sim(c, 1);
+  const RunResult r = sim.run();
+  ASSERT_EQ(r.status, RunStatus::Ok) << r.message;
+  EXPECT_EQ(r.checked_steps, r.steps);
+  EXPECT_LE(r.max_abs_residual_over_dE, 1e-5);
+  EXPECT_GT(r.max_abs_residual_over_dE, 0.0);
+  EXPECT_LE(static_cast<double>(sim.steps()) / sim.acoustic_steps(), 1.2);
+  expect_same_bits_on_one_and_two_threads(c, 1);
+}
+
 }  // namespace
+
 }  // namespace slosh
