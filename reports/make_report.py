@@ -852,6 +852,33 @@ def fig_convergence(study):
         ax1.yaxis.set_minor_formatter(tk.FuncFormatter(lambda v, _: "%g" % v))
         ax1.yaxis.set_major_formatter(tk.FuncFormatter(lambda v, _: "%g" % v))
         ax1.legend(fontsize=8, loc="lower left")
+    elif len(Ns) >= 2:
+        # No extrapolated value: the differences between successive levels, which an order
+        # needs to shrink, with the standard error of each difference from the members' spread
+        d = np.abs(np.diff(ph))
+        n = np.array([num(get(lv, "members_in_statistics")) or float("nan")
+                      for lv in sorted(get(c, "levels", default=[]),
+                                       key=lambda lv: num(get(lv, "N")) or 0)
+                      if num(get(lv, "N")) in set(Ns.tolist())], dtype=float)
+        se = (np.sqrt(sd[1:] ** 2 / n[1:] + sd[:-1] ** 2 / n[:-1]) if len(n) == len(Ns)
+              else np.full(len(d), np.nan))
+        ok = d > 0
+        ax1.errorbar(Ns[1:][ok], d[ok], yerr=np.where(np.isfinite(se[ok]), se[ok], 0), fmt="o-",
+                     color="C0", capsize=3,
+                     label=r"$|\varphi_N - \varphi_{coarser}|$ ($\pm$ its standard error)")
+        if ok.any():
+            i = np.nonzero(ok)[0][0]
+            Nref = np.array([Ns[1], Ns[-1]])
+            for q, ls in ((1.0, ":"), (2.0, "--")):
+                ax1.plot(Nref, d[i] * (Nref / Ns[1 + i]) ** (-q), "k" + ls, lw=1,
+                         label="order %g" % q)
+        ax1.set_xscale("log")
+        ax1.set_yscale("log")
+        ax1.set_ylabel("difference between successive levels")
+        tk = matplotlib_ticker()
+        ax1.yaxis.set_minor_formatter(tk.FuncFormatter(lambda v, _: "%g" % v))
+        ax1.yaxis.set_major_formatter(tk.FuncFormatter(lambda v, _: "%g" % v))
+        ax1.legend(fontsize=8, loc="lower left")
     else:
         ax1.text(0.5, 0.5, "no Richardson value\n(status: %s)" % status, ha="center",
                  va="center", transform=ax1.transAxes, fontsize=10)

@@ -30,6 +30,7 @@ import importlib.util
 import json
 import os
 import sys
+import textwrap
 
 PROG = "studies/validation/figures.py"
 SUMMARY_SCHEMA = "slosh-validation.summary/1"
@@ -37,6 +38,11 @@ SHARES = (("share_E_V", "E_V (laminar)"), ("share_E_V_turb", "E_V_turb (turbulen
           ("share_E_N", "E_N (numerical)"))
 
 plt = None  # matplotlib.pyplot, imported in main()
+
+
+def wrapped(title):
+    """A title broken into lines that fit the figure's width at font size 9."""
+    return "\n".join(textwrap.wrap(title, 105))
 
 
 def load_make_report():
@@ -102,6 +108,8 @@ def shares_figure(finding, fluid, out_dir, name):
                 ss.append(s.get("std") if number(s.get("std")) else 0.0)
         if xs:
             bars = ax.bar(xs, ms, width, yerr=ss, capsize=3, label=label)
+            # the mean on each bar: E_V's share is too small to read off the axis
+            ax.bar_label(bars, labels=["%.3g" % v for v in ms], fontsize=7, padding=2)
             drawn = True
             if number(paper.get(key)):
                 ax.axhline(paper[key], color=bars.patches[0].get_facecolor(), ls="--", lw=1)
@@ -112,9 +120,10 @@ def shares_figure(finding, fluid, out_dir, name):
     ax.set_xticklabels(["N = %d" % N for N in Ns])
     ax.set_ylabel("share of E_diss at the end")
     t = finding.get("t_over_T")
-    ax.set_title("%s: shares of the dissipated energy%s (dashed: the paper, N = %s, t/T = %s)"
-                 % (fluid, " at t/T = %g" % t if number(t) else "", paper.get("N", "?"),
-                    paper.get("t_over_T", "?")), fontsize=9)
+    ax.set_title(wrapped("%s: shares of the dissipated energy%s (dashed: the paper, N = %s, "
+                         "t/T = %s)" % (fluid, " at t/T = %g" % t if number(t) else "",
+                                        paper.get("N", "?"), paper.get("t_over_T", "?"))),
+                 fontsize=9)
     ax.legend(fontsize=8)
     ax.grid(axis="y", alpha=0.3)
     return save(fig, out_dir, name)
@@ -144,7 +153,7 @@ def convergence_figure(finding, fluid, out_dir, name):
     p = order.get("p")
     what = ("observed order p = %.3g (%s)" % (p, order.get("status", "")) if number(p)
             else "no observed order (%s)" % (order.get("reason") or order.get("status") or "?"))
-    fig.suptitle("%s: ensemble mean and spread against N; %s" % (fluid, what), fontsize=9)
+    fig.suptitle(wrapped("%s: ensemble mean and spread against N; %s" % (fluid, what)), fontsize=9)
     return save(fig, out_dir, name)
 
 
@@ -171,8 +180,9 @@ def work_figure(finding, out_dir, name):
     ax.plot([lo, hi], [lo, hi], color="grey", lw=0.8, ls=":", label="W_ext_dyn = E_diss")
     ax.set_xlabel("final E_diss/ΔE (mean ± std)")
     ax.set_ylabel("final W_ext_dyn/ΔE (mean ± std)")
-    ax.set_title("Dynamic work of the tank motion against the dissipated energy "
-                 "(no experimental data: not comparable with the paper's 6 % / 16 %)", fontsize=9)
+    ax.set_title(wrapped("Dynamic work of the tank motion against the dissipated energy "
+                         "(no experimental data: not comparable with the paper's 6 % / 16 %)"),
+                 fontsize=9)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     return save(fig, out_dir, name)
