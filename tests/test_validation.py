@@ -204,6 +204,40 @@ class EndToEnd(unittest.TestCase):
         self.assertIn("series", kept)  # small files are copied whole
 
 
+    def test_5_status_reads_the_members_and_their_checkpoints(self):
+        src = os.path.join(self.tmp, "status")
+        shutil.copytree(self.out, src)
+        n10 = os.path.join(src, "water-forced", "N10", "members")
+        n8 = os.path.join(src, "water-forced", "N8", "members")
+        coupled = os.path.join(src, "oil-coupled", "members")
+        # stopped at its end: the run.json gone, the final checkpoint kept (nothing left)
+        os.remove(os.path.join(n10, "1", "run.json"))
+        ck = os.path.join(n10, "1", "checkpoint.bin")
+        self.assertTrue(os.path.isfile(ck), "a member keeps its final checkpoint")
+        # a damaged checkpoint: the member runs afresh and counts whole
+        os.remove(os.path.join(n8, "0", "run.json"))
+        with open(os.path.join(n8, "0", "checkpoint.bin"), "r+b") as f:
+            f.truncate(60)
+        # no checkpoint at all
+        os.remove(os.path.join(coupled, "0", "run.json"))
+        os.remove(os.path.join(coupled, "0", "checkpoint.bin"))
+        before = sorted(os.path.join(r, f) for r, _, fs in os.walk(src) for f in fs)
+        code, out, err = run_script("--slosh-study", EXE, "--out", src, "--status", *TINY)
+        self.assertEqual(code, 0, err)
+        self.assertNotIn("$ ", out, "--status prints no commands")
+        self.assertRegex(out, r"N = 10: 1 of 2 done; member 1 stopped at t/T = 0\.1 \(step \d+")
+        self.assertRegex(out, r"N = 8: 1 of 2 done; member 0 to run afresh: its checkpoint "
+                              r"cannot be read")
+        self.assertIn("member 0: no checkpoint", out)
+        rows = {tuple(l.split()[:2]): l for l in out.splitlines()
+                if l.startswith("  ") and len(l.split()) > 7 and l.split()[1].isdigit()}
+        self.assertRegex(rows[("water-forced", "10")], r"1 of 2\s+0\s+0\.00\s+\(1 part-done\)")
+        self.assertNotRegex(rows[("water-forced", "8")], r"1 of 2\s+0\s")
+        self.assertNotRegex(rows[("oil-coupled", "10")], r"1 of 2\s+0\s")
+        after = sorted(os.path.join(r, f) for r, _, fs in os.walk(src) for f in fs)
+        self.assertEqual(after, before, "--status wrote something")
+
+
 class BadInput(unittest.TestCase):
     CASES = [
         (["--bogus"], "--bogus"),
@@ -235,6 +269,8 @@ class BadInput(unittest.TestCase):
         (["--set", "numerics.foo=1"], "numerics.foo"),
         (["--set", "numerics.integrator=ark9"], "--set"),
         (["--set"], "--set"),
+        (["--status"], "--status"),
+        (["--status", "--dry-run"], "--status"),
     ]
 
     def test_bad_options_exit_2_with_one_line(self):
