@@ -125,6 +125,22 @@ class EndToEnd(unittest.TestCase):
         self.assertFalse(s["findings"]["W_ext_dyn_vs_experiment"]["comparable"])
         tank = s["studies"]["water-coupled"]["levels"][0]["tank"]
         self.assertAlmostEqual(tank["rigid_liquid_frequency_hz"], 6.510, places=3)
+        # the coupled system's loss split between the liquid and the friction, from the
+        # members' last series rows
+        for fluid in ("water", "oil"):
+            f = s["findings"]["coupled_tank_motion"][fluid]
+            share, fric = [], []
+            for k in (0, 1):
+                r = read_json(os.path.join(self.out, fluid + "-coupled", "members", str(k),
+                                           "run.json"))
+                d, fr = r["series"]["E_diss"][-1], r["series"]["E_friction"][-1]
+                self.assertGreater(fr, 0.0, "the Coulomb friction works from the start")
+                share.append(d / (d + fr))
+                fric.append(fr / r["dE"])
+            self.assertEqual(f["liquid_share_of_dissipation"]["n"], 2)
+            self.assertAlmostEqual(f["liquid_share_of_dissipation"]["mean"], sum(share) / 2,
+                                   places=12)
+            self.assertAlmostEqual(f["E_friction_over_dE"]["mean"], sum(fric) / 2, places=12)
         # one figure per finding, each a PNG that was drawn (not an empty file)
         for name in FIGURES:
             png = os.path.join(self.out, "findings", name)
