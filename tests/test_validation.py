@@ -12,6 +12,7 @@ with one line on stderr naming the option, before anything is written.
 import glob
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -254,6 +255,33 @@ class EndToEnd(unittest.TestCase):
         self.assertEqual(after, before, "--status wrote something")
 
 
+    def test_6_tables_print_the_summarys_numbers(self):
+        script = os.path.join(SOURCE, "studies", "validation", "tables.py")
+        r = subprocess.run([sys.executable, "-B", script, self.out], capture_output=True,
+                           text=True, timeout=60)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        out = r.stdout
+        s = read_json(os.path.join(self.out, "validation.json"))
+        for title in ("## 1. Water", "## 2. Oil", "## 3. Water", "## 4. Oil", "## 5. ",
+                      "## 6. The coupled tank", "## The energy balance"):
+            self.assertIn(title, out)
+        self.assertNotIn("not yet run", out, "every study of the tiny size ran")
+        lv10 = next(l for l in s["studies"]["water-forced"]["levels"] if l["N"] == 10)
+        e = lv10["final_E_diss_over_dE"]
+        self.assertIn("| N = 10 | %.3g ± %.2g (n = 2) |" % (e["mean"], e["std"]), out)
+        sh = lv10["final_shares"]["share_E_V_turb"]
+        self.assertRegex(out, r"\| E_V_turb \| [^\n]*\| %s ± %s \| 0\.67 \|"
+                         % (re.escape("%.3g" % sh["mean"]), re.escape("%.2g" % sh["std"])))
+        w = s["findings"]["coupled_tank_motion"]["water"]["liquid_share_of_dissipation"]
+        self.assertIn("%.3g ± %.2g" % (w["mean"], w["std"]), out)
+        # every table row has its header's number of cells
+        for block in out.split("\n\n"):
+            rows = [l for l in block.splitlines() if l.startswith("|")]
+            if rows:
+                cells = {l.replace("\\|", "").count("|") for l in rows}
+                self.assertEqual(len(cells), 1, block)
+
+
 class BadInput(unittest.TestCase):
     CASES = [
         (["--bogus"], "--bogus"),
@@ -309,27 +337,33 @@ class BadInput(unittest.TestCase):
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
 
-    def test_figures_refuse_a_folder_without_a_summary(self):
-        """figures.py: no argument, a folder without validation.json, or a malformed one:
-        exit 2, one line on stderr, nothing written."""
+    def test_figures_and_tables_refuse_a_folder_without_a_summary(self):
+        """figures.py and tables.py: no argument, a folder without validation.json, a
+        malformed one or another schema: exit 2, one line on stderr, nothing written."""
         tmp = tempfile.mkdtemp(prefix="slosh_test_validation_fig_", dir=scratch_root())
         try:
-            script = os.path.join(SOURCE, "studies", "validation", "figures.py")
             bad = os.path.join(tmp, "bad")
-            os.makedirs(bad)
-            with open(os.path.join(bad, "validation.json"), "w") as f:
-                f.write("{\"schema\": \"slosh-validation.summary/1\", \"findings\": [")
-            for args, what in (([], "usage"), ([tmp], "validation.json"),
-                               ([bad], "validation.json")):
-                with self.subTest(args=args):
-                    r = subprocess.run(["/usr/bin/python3", script] + args, capture_output=True,
-                                       text=True, timeout=120)
-                    self.assertEqual(r.returncode, 2, r.stderr)
-                    lines = r.stderr.strip().splitlines()
-                    self.assertEqual(len(lines), 1, r.stderr)
-                    self.assertIn(what, lines[0])
-            self.assertEqual(sorted(os.listdir(tmp)), ["bad"])
-            self.assertEqual(os.listdir(bad), ["validation.json"])
+            other = os.path.join(tmp, "other")
+            for d, text in ((bad, "{\"schema\": \"slosh-validation.summary/1\", \"findings\": ["),
+                            (other, "{\"schema\": \"something-else/1\"}")):
+                os.makedirs(d)
+                with open(os.path.join(d, "validation.json"), "w") as f:
+                    f.write(text)
+            for name, usage, malformed in (("figures.py", "usage", "validation.json"),
+                                           ("tables.py", "argument", "not JSON")):
+                script = os.path.join(SOURCE, "studies", "validation", name)
+                for args, what in (([], usage), ([tmp], "validation.json"),
+                                   ([bad], malformed), ([other], "validation.json")):
+                    with self.subTest(script=name, args=args):
+                        r = subprocess.run(["/usr/bin/python3", script] + args,
+                                           capture_output=True, text=True, timeout=120)
+                        self.assertEqual(r.returncode, 2, r.stderr)
+                        lines = r.stderr.strip().splitlines()
+                        self.assertEqual(len(lines), 1, r.stderr)
+                        self.assertIn(what, lines[0])
+            self.assertEqual(sorted(os.listdir(tmp)), ["bad", "other"])
+            for d in (bad, other):
+                self.assertEqual(os.listdir(d), ["validation.json"])
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
 

@@ -1,0 +1,265 @@
+#!/usr/bin/python3
+"""studies/validation/tables.py: the validation study's results as Markdown tables.
+
+Usage: tables.py OUT
+
+OUT is a validation study's output folder (studies/validation/run --out), or a folder that
+holds its collected copy (reports/validation/). The tables are read from OUT/validation.json
+("slosh-validation.summary/1") alone and printed on stdout, one section per finding of
+docs/VALIDATION.md, in the order and with the keys that document names:
+
+  1. water's shares of E_diss per N, beside the paper's (findings.water_dissipation_shares)
+  2. the same for oil (findings.oil_laminar_share)
+  3. water's final E_diss/dE per N, the differences between levels with their standard
+     errors, and the observed orders (findings.water_convergence, studies.water-forced)
+  4. the same for oil, with the spread of the means and oil's std/mean over water's
+  5. W_ext_dyn/dE against E_diss/dE at the finest level (findings.W_ext_dyn_vs_experiment)
+  6. the coupled tank: its motion, and the loss split between liquid and friction
+     (findings.coupled_tank_motion)
+  and the energy balance of every level (studies.NAME.levels[].max_abs_residual_over_dE).
+
+Numbers are means +- sample standard deviations over the members in the statistics, n of
+them. A study that has not run (yet) prints "not yet run". The tables show what the study
+gave; the paper's values are there for reference only.
+
+Exit codes: 0 done; 2 bad input (no or malformed validation.json).
+"""
+
+import json
+import math
+import os
+import sys
+
+PROG = "studies/validation/tables.py"
+SUMMARY_SCHEMA = "slosh-validation.summary/1"
+STUDIES = ("water-forced", "oil-forced", "water-coupled", "oil-coupled")
+
+
+class BadInput(Exception):
+    pass
+
+
+def number(v):
+    return v if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) \
+        else None
+
+
+def get(d, *keys):
+    for k in keys:
+        if isinstance(d, dict):
+            d = d.get(k)
+        elif isinstance(d, list) and isinstance(k, int) and -len(d) <= k < len(d):
+            d = d[k]
+        else:
+            return None
+    return d
+
+
+def g(v, digits=3):
+    v = number(v)
+    return "–" if v is None else "%.*g" % (digits, v)
+
+
+def pm(s, digits=3):
+    """mean +- std of a {"mean", "std"} entry."""
+    m, sd = number(get(s, "mean")), number(get(s, "std"))
+    if m is None:
+        return "–"
+    return g(m, digits) if sd is None else "%s ± %s" % (g(m, digits), g(sd, 2))
+
+
+def table(header, rows):
+    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    out += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    return "\n".join(out)
+
+
+def levels(summary, name):
+    return [l for l in get(summary, "studies", name, "levels") or [] if isinstance(l, dict)]
+
+
+def shares_section(summary, name, paper):
+    lv = levels(summary, name)
+    if not lv:
+        return "not yet run"
+    rows = []
+    # (label, key, where, the paper's key: its E_N is E_delta + E_shift)
+    for label, key, where, pkey in (
+            ("E_V_turb", "share_E_V_turb", "final_shares", "share_E_V_turb"),
+            ("E_N, slosh's (E_delta + E_shift + E_tic + E_hyd + E_wall)", "share_E_N",
+             "final_shares", None),
+            ("E_delta + E_shift (the paper's E_N)", "share_E_delta_plus_E_shift",
+             "final_shares_of_E_N_terms", "share_E_N"),
+            ("E_V", "share_E_V", "final_shares", "share_E_V"),
+            ("E_delta", "share_E_delta", "final_shares_of_E_N_terms", None),
+            ("E_shift", "share_E_shift", "final_shares_of_E_N_terms", None),
+            ("E_tic", "share_E_tic", "final_shares_of_E_N_terms", None)):
+        p = number(paper.get(pkey)) if pkey else None
+        rows.append([label] + [pm(get(l, where, key)) for l in lv] + [g(p) if p else ""])
+    n = sorted({get(l, "final_shares", "share_E_V", "n") for l in lv} - {None})
+    head = ["share of E_diss"] + ["N = %s" % l.get("N") for l in lv] + [
+        "the paper (N = %s, %s T)" % (paper.get("N", "?"), paper.get("t_over_T", "?"))]
+    return ("t/T = %s, n = %s members per level\n\n" % (
+        g(get(lv[-1], "t_over_T_end")), "/".join(str(x) for x in n) or "?") + table(head, rows))
+
+
+def convergence_section(summary, name, finding):
+    lv = [l for l in levels(summary, name) if number(get(l, "final_E_diss_over_dE", "mean"))
+          is not None]
+    if not lv:
+        return "not yet run"
+    rows = []
+    for l in lv:
+        e = l["final_E_diss_over_dE"]
+        rows.append(["N = %s" % l["N"], "%s (n = %s)" % (pm(e), e.get("n", "?")),
+                     g(ratio(get(e, "std"), get(e, "mean"))),
+                     pm(get(l, "final_W_ext_dyn_over_dE")),
+                     g(get(l, "max_abs_residual_over_dE"), 2)])
+    text = [table(["level", "final E_diss/ΔE, mean ± std", "std / mean",
+                   "final W_ext_dyn/ΔE", "max \\|R\\|/ΔE"], rows), ""]
+    for a, b in zip(lv, lv[1:]):
+        ea, eb = a["final_E_diss_over_dE"], b["final_E_diss_over_dE"]
+        d = eb["mean"] - ea["mean"]
+        se = None
+        if all(number(x) is not None for x in (ea.get("std"), eb.get("std"))) and \
+                ea.get("n") and eb.get("n"):
+            se = math.sqrt(ea["std"] ** 2 / ea["n"] + eb["std"] ** 2 / eb["n"])
+        text.append("- N = %s − %s: %s%s (the difference of the means%s)"
+                    % (b["N"], a["N"], g(d), " ± %s" % g(se, 2) if se is not None else "",
+                       ", ± its standard error" if se is not None else ""))
+    for key, what in (("observed_order", "final E_diss/ΔE"),
+                      ("observed_order_history", "E_diss/ΔE(t/T)")):
+        o = get(summary, "studies", name, key) or {}
+        p = number(o.get("p"))
+        text.append("- observed order of the %s (`%s`): %s, status %s%s"
+                    % (what, key, g(p) if p is not None else "none", o.get("status", "?"),
+                       " (%s)" % o["reason"] if o.get("reason") else ""))
+    if isinstance(finding, dict):
+        if number(finding.get("relative_spread_of_means")) is not None:
+            text.append("- spread of the level means, (max − min)/mean: %s"
+                        % g(finding["relative_spread_of_means"]))
+        so = finding.get("std_over_mean_oil_over_water")
+        if isinstance(so, dict) and so:
+            text.append("- std/mean of oil over water's, per N: %s"
+                        % ", ".join("N = %s: %s" % (k, g(v)) for k, v in so.items()))
+        if number(finding.get("std_finest_over_coarsest")) is not None:
+            text.append("- std of the finest level over the coarsest's: %s"
+                        % g(finding["std_finest_over_coarsest"]))
+    return "\n".join(text)
+
+
+def ratio(a, b):
+    a, b = number(a), number(b)
+    return a / b if a is not None and b else None
+
+
+def work_section(finding):
+    rows = []
+    for fluid in ("water", "oil"):
+        f = get(finding, fluid)
+        if isinstance(f, dict):
+            rows.append([fluid, f.get("N", "?"), g(f.get("t_over_T")),
+                         pm(f.get("W_ext_dyn_over_dE")), pm(f.get("E_diss_over_dE")),
+                         g(f.get("W_ext_dyn_over_E_diss"))])
+        else:
+            rows.append([fluid, "not yet run", "", "", "", ""])
+    return ("The paper's 6 % / 16 % are differences against the experiment, which is not "
+            "available (`comparable`: false).\n\n"
+            + table(["liquid", "N", "t/T", "final W_ext_dyn/ΔE", "final E_diss/ΔE",
+                     "W_ext_dyn / E_diss"], rows))
+
+
+def coupled_section(finding):
+    rows = []
+    for fluid in ("water", "oil"):
+        f = get(finding, fluid)
+        if not isinstance(f, dict):
+            rows.append([fluid] + ["not yet run"] + [""] * 9)
+            continue
+        t = f.get("tank") or {}
+        rows.append([fluid, f.get("N", "?"), "%s (n = %s)" % (pm(f.get("E_diss_over_dE")),
+                                                              get(f, "E_diss_over_dE", "n")),
+                     pm(f.get("E_friction_over_dE")), pm(f.get("liquid_share_of_dissipation")),
+                     g(t.get("frequency_hz"), 4), g(t.get("rigid_liquid_frequency_hz"), 4),
+                     g(t.get("amplitude_last_period_over_A")), g(t.get("y_std_end_over_A"), 2),
+                     g(t.get("y_std_max_over_A"), 2), g(f.get("t_over_T"))])
+    below = get(finding, "water_amplitude_below_oil")
+    return (table(["liquid", "N", "final E_diss/ΔE", "final E_friction/ΔE",
+                   "liquid's share of the loss", "tank frequency [Hz]",
+                   "rigid-liquid frequency [Hz]", "amplitude, last period / A",
+                   "y std at the end / A", "largest y std / A", "t/T"], rows)
+            + "\n\n- water's tank below oil's in the last period (`water_amplitude_below_oil`): %s"
+            % ("not yet known" if below is None else str(below).lower()))
+
+
+def balance_section(summary):
+    rows = []
+    for name in STUDIES:
+        for l in levels(summary, name):
+            rows.append([name, l.get("N"), "%s of %s" % (l.get("members_in_statistics", "?"),
+                                                          l.get("members", "?")),
+                         l.get("status", "?"), g(get(l, "max_abs_residual_over_dE"), 2)])
+    problems = get(summary, "problems") or []
+    return (table(["study", "N", "members in the statistics", "status", "max \\|R\\|/ΔE"],
+                  rows) if rows else "not yet run") + (
+        "\n\nProblems: " + "; ".join(str(p) for p in problems) if problems else
+        "\n\nProblems: none")
+
+
+def render(summary):
+    F = summary.get("findings")
+    if not isinstance(F, dict):
+        raise BadInput("validation.json: no \"findings\"")
+    size = summary.get("size") or {}
+    out = ["# The validation study's results",
+           "",
+           "From validation.json, written %s by slosh-study %s; preset %s: forced N = %s, "
+           "coupled N = %s, %s members, %s periods; complete: %s."
+           % (summary.get("written", "?"), summary.get("slosh_study_version", "?"),
+              summary.get("preset", "?"), size.get("forced_N", "?"), size.get("coupled_N", "?"),
+              size.get("reps", "?"), size.get("periods", "?"),
+              str(summary.get("complete")).lower())]
+    sections = [
+        ("1. Water: the shares of E_diss",
+         shares_section(summary, "water-forced", get(F, "water_dissipation_shares", "paper") or {})),
+        ("2. Oil: the shares of E_diss",
+         shares_section(summary, "oil-forced", dict(get(F, "oil_laminar_share", "paper") or {}))),
+        ("3. Water: the means against N",
+         convergence_section(summary, "water-forced", F.get("water_convergence"))),
+        ("4. Oil: the means against N",
+         convergence_section(summary, "oil-forced", F.get("oil_convergence"))),
+        ("5. W_ext_dyn and E_diss", work_section(F.get("W_ext_dyn_vs_experiment"))),
+        ("6. The coupled tank", coupled_section(F.get("coupled_tank_motion"))),
+        ("The energy balance of every level", balance_section(summary)),
+    ]
+    for title, body in sections:
+        out += ["", "## " + title, "", body]
+    return "\n".join(out) + "\n"
+
+
+def main(argv):
+    try:
+        if len(argv) != 2 or argv[1] in ("-h", "--help"):
+            if len(argv) == 2:
+                print(__doc__.strip())
+                return 0
+            raise BadInput("expected one argument, the study's output folder (see --help)")
+        path = os.path.join(argv[1], "validation.json")
+        try:
+            with open(path, encoding="utf-8") as f:
+                summary = json.load(f)
+        except OSError as e:
+            raise BadInput("%s: cannot be read (%s)" % (path, e.strerror or e))
+        except ValueError as e:
+            raise BadInput("%s: not JSON (%s)" % (path, e))
+        if not isinstance(summary, dict) or summary.get("schema") != SUMMARY_SCHEMA:
+            raise BadInput("%s: not a %s file" % (path, SUMMARY_SCHEMA))
+        sys.stdout.write(render(summary))
+        return 0
+    except BadInput as e:
+        print("%s: error: %s" % (PROG, e), file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
