@@ -95,8 +95,8 @@ set_tests_properties(report.browser PROPERTIES LABELS browser SKIP_RETURN_CODE 7
 # tests/test_validation.py: EndToEnd runs the validation study script with a tiny size (forced
 # N = 8, 10, coupled N = 10, 2 members, 0.1 periods; 12 runs, ~30 s on the shared 2-core
 # machine) with the built slosh-study, checks the outputs, the summary, that a second
-# invocation reruns no member (mtimes), the dry run and --collect; BadInput: bad options exit 2
-# with one line naming the option. Scratch files in build/test-tmp.
+# invocation reruns no member (mtimes), the dry run, --status, --collect and tables.py;
+# BadInput: bad options exit 2 with one line naming the option. Scratch files in build/test-tmp.
 foreach(group EndToEnd BadInput)
   add_test(NAME validation.${group}
            COMMAND /usr/bin/python3 -B ${CMAKE_SOURCE_DIR}/tests/test_validation.py ${group})
