@@ -96,8 +96,9 @@ set_tests_properties(report.browser PROPERTIES LABELS browser SKIP_RETURN_CODE 7
 # N = 8, 10, coupled N = 10, 2 members, 0.1 periods; 12 runs, ~30 s on the shared 2-core
 # machine) with the built slosh-study, checks the outputs, the summary, that a second
 # invocation reruns no member (mtimes), the dry run, --status, --collect and tables.py;
-# BadInput: bad options exit 2 with one line naming the option. Scratch files in build/test-tmp.
-foreach(group EndToEnd BadInput)
+# BadInput: bad options exit 2 with one line naming the option; Tables: tables.py on a made-up
+# summary. Scratch files in build/test-tmp.
+foreach(group EndToEnd BadInput Tables)
   add_test(NAME validation.${group}
            COMMAND /usr/bin/python3 -B ${CMAKE_SOURCE_DIR}/tests/test_validation.py ${group})
   set_tests_properties(validation.${group} PROPERTIES LABELS validation TIMEOUT 300

@@ -282,6 +282,41 @@ class EndToEnd(unittest.TestCase):
                 self.assertEqual(len(cells), 1, block)
 
 
+class Tables(unittest.TestCase):
+    def test_differences_every_half_period_from_the_levels_ensembles(self):
+        """tables.py on a made-up summary of three levels whose histories are known: the
+        differences of the means and their ratio every half period."""
+        tmp = tempfile.mkdtemp(prefix="slosh_test_validation_tables_", dir=scratch_root())
+        try:
+            t = [0.25 * k for k in range(9)]  # 0 .. 2 T
+            hist = {12: [0.0 * x for x in t], 25: [1.0 * x for x in t], 50: [1.5 * x for x in t]}
+            levels = []
+            for N, m in hist.items():
+                d = os.path.join(tmp, "water-forced", "N%d" % N)
+                os.makedirs(d)
+                with open(os.path.join(d, "ensemble.json"), "w") as f:
+                    json.dump({"t_over_T": t, "E_diss_over_dE": {"mean": m, "std": [0.0] * 9}}, f)
+                levels.append({"N": N, "path": "water-forced/N%d" % N, "members": 4,
+                               "members_in_statistics": 4, "status": "ok",
+                               "final_E_diss_over_dE": {"mean": m[-1], "std": 0.1, "n": 4}})
+            with open(os.path.join(tmp, "validation.json"), "w") as f:
+                json.dump({"schema": "slosh-validation.summary/1", "findings": {},
+                           "studies": {"water-forced": {"levels": levels}}}, f)
+            script = os.path.join(SOURCE, "studies", "validation", "tables.py")
+            r = subprocess.run([sys.executable, "-B", script, tmp], capture_output=True,
+                               text=True, timeout=60)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertIn("| E_diss/ΔE, ensemble means | t/T = 1 | t/T = 1.5 | t/T = 2 |", r.stdout)
+            self.assertIn("| N = 25 − 12 | 1 | 1.5 | 2 |", r.stdout)
+            self.assertIn("| N = 50 − 25 | 0.5 | 0.75 | 1 |", r.stdout)
+            self.assertIn("| ratio (N = 50 − 25) / (25 − 12) | 0.5 | 0.5 | 0.5 |", r.stdout)
+            # final differences with their standard errors, sqrt(2 * 0.1^2 / 4)
+            self.assertIn("- N = 50 − 25: 1 ± 0.071", r.stdout)
+            self.assertIn("## 2. Oil: the shares of E_diss\n\nnot yet run", r.stdout)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
 class BadInput(unittest.TestCase):
     CASES = [
         (["--bogus"], "--bogus"),

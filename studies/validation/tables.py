@@ -11,7 +11,9 @@ docs/VALIDATION.md, in the order and with the keys that document names:
   1. water's shares of E_diss per N, beside the paper's (findings.water_dissipation_shares)
   2. the same for oil (findings.oil_laminar_share)
   3. water's final E_diss/dE per N, the differences between levels with their standard
-     errors, and the observed orders (findings.water_convergence, studies.water-forced)
+     errors, and the observed orders (findings.water_convergence, studies.water-forced);
+     where the levels' ensemble.json are beside the summary (OUT/NAME/N*/), also the
+     differences of the ensemble means every half period
   4. the same for oil, with the spread of the means and oil's std/mean over water's
   5. W_ext_dyn/dE against E_diss/dE at the finest level (findings.W_ext_dyn_vs_experiment)
   6. the coupled tank: its motion, and the loss split between liquid and friction
@@ -103,7 +105,55 @@ def shares_section(summary, name, paper):
         g(get(lv[-1], "t_over_T_end")), "/".join(str(x) for x in n) or "?") + table(head, rows))
 
 
-def convergence_section(summary, name, finding):
+def history_table(out, lv):
+    """The differences of the ensemble-mean E_diss/dE between successive levels every half
+    period, from the levels' ensemble.json (None where they are not there)."""
+    hist = []
+    for l in lv:
+        e = read_json(os.path.join(out, l.get("path") or "", "ensemble.json"))
+        t, m = get(e, "t_over_T"), get(e, "E_diss_over_dE", "mean")
+        if not (isinstance(t, list) and isinstance(m, list) and len(t) == len(m) and t):
+            return None
+        hist.append((t, m))
+    end = min(h[0][-1] for h in hist)
+    xs = [0.5 * k for k in range(2, int(2 * end + 1e-9) + 1)]
+    if not xs:
+        return None
+
+    def at(h, x):  # the value at the grid point nearest to t/T = x
+        t, m = h
+        i = min(range(len(t)), key=lambda k: abs(t[k] - x))
+        return number(m[i])
+
+    rows = []
+    for (a, b), (ha, hb) in zip(zip(lv, lv[1:]), zip(hist, hist[1:])):
+        rows.append(["N = %s − %s" % (b["N"], a["N"])] +
+                    [g(ratio_or_diff(at(hb, x), at(ha, x))) for x in xs])
+    if len(lv) >= 3:
+        for i in range(len(lv) - 2):
+            r = []
+            for x in xs:
+                d1 = ratio_or_diff(at(hist[i + 1], x), at(hist[i], x))
+                d2 = ratio_or_diff(at(hist[i + 2], x), at(hist[i + 1], x))
+                r.append(g(ratio(d2, d1), 2))
+            rows.append(["ratio (N = %s − %s) / (%s − %s)"
+                         % (lv[i + 2]["N"], lv[i + 1]["N"], lv[i + 1]["N"], lv[i]["N"])] + r)
+    return table(["E_diss/ΔE, ensemble means"] + ["t/T = %g" % x for x in xs], rows)
+
+
+def ratio_or_diff(a, b):
+    return a - b if a is not None and b is not None else None
+
+
+def read_json(path):
+    try:
+        with open(path, encoding="utf-8") as f:
+            return json.load(f)
+    except (OSError, ValueError):
+        return None
+
+
+def convergence_section(summary, name, finding, out=None):
     lv = [l for l in levels(summary, name) if number(get(l, "final_E_diss_over_dE", "mean"))
           is not None]
     if not lv:
@@ -145,6 +195,10 @@ def convergence_section(summary, name, finding):
         if number(finding.get("std_finest_over_coarsest")) is not None:
             text.append("- std of the finest level over the coarsest's: %s"
                         % g(finding["std_finest_over_coarsest"]))
+    h = history_table(out, lv) if out and len(lv) >= 2 else None
+    if h:
+        text += ["", "The differences of the ensemble means every half period (a ratio below "
+                 "1 means that the differences shrink with N there):", "", h]
     return "\n".join(text)
 
 
@@ -206,12 +260,12 @@ def balance_section(summary):
         "\n\nProblems: none")
 
 
-def render(summary):
+def render(summary, out=None):
     F = summary.get("findings")
     if not isinstance(F, dict):
         raise BadInput("validation.json: no \"findings\"")
     size = summary.get("size") or {}
-    out = ["# The validation study's results",
+    lines = ["# The validation study's results",
            "",
            "From validation.json, written %s by slosh-study %s; preset %s: forced N = %s, "
            "coupled N = %s, %s members, %s periods; complete: %s."
@@ -225,16 +279,16 @@ def render(summary):
         ("2. Oil: the shares of E_diss",
          shares_section(summary, "oil-forced", dict(get(F, "oil_laminar_share", "paper") or {}))),
         ("3. Water: the means against N",
-         convergence_section(summary, "water-forced", F.get("water_convergence"))),
+         convergence_section(summary, "water-forced", F.get("water_convergence"), out)),
         ("4. Oil: the means against N",
-         convergence_section(summary, "oil-forced", F.get("oil_convergence"))),
+         convergence_section(summary, "oil-forced", F.get("oil_convergence"), out)),
         ("5. W_ext_dyn and E_diss", work_section(F.get("W_ext_dyn_vs_experiment"))),
         ("6. The coupled tank", coupled_section(F.get("coupled_tank_motion"))),
         ("The energy balance of every level", balance_section(summary)),
     ]
     for title, body in sections:
-        out += ["", "## " + title, "", body]
-    return "\n".join(out) + "\n"
+        lines += ["", "## " + title, "", body]
+    return "\n".join(lines) + "\n"
 
 
 def main(argv):
@@ -254,7 +308,7 @@ def main(argv):
             raise BadInput("%s: not JSON (%s)" % (path, e))
         if not isinstance(summary, dict) or summary.get("schema") != SUMMARY_SCHEMA:
             raise BadInput("%s: not a %s file" % (path, SUMMARY_SCHEMA))
-        sys.stdout.write(render(summary))
+        sys.stdout.write(render(summary, argv[1]))
         return 0
     except BadInput as e:
         print("%s: error: %s" % (PROG, e), file=sys.stderr)
