@@ -30,6 +30,7 @@ Exit codes: 0 done; 2 bad input (no or malformed validation.json).
 import json
 import math
 import os
+import signal
 import sys
 
 PROG = "studies/validation/tables.py"
@@ -316,4 +317,6 @@ def main(argv):
 
 
 if __name__ == "__main__":
+    # output piped into head & co.: end quietly when the reader closes the pipe
+    signal.signal(signal.SIGPIPE, signal.SIG_DFL)
     sys.exit(main(sys.argv))
