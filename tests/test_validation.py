@@ -142,6 +142,17 @@ class EndToEnd(unittest.TestCase):
             self.assertAlmostEqual(f["liquid_share_of_dissipation"]["mean"], sum(share) / 2,
                                    places=12)
             self.assertAlmostEqual(f["E_friction_over_dE"]["mean"], sum(fric) / 2, places=12)
+        # the study's report page: every finding, its figure, the studies' reports
+        with open(os.path.join(self.out, "report.html"), encoding="utf-8") as f:
+            page = f.read()
+        for k, name in enumerate(FIGURES, 1):
+            self.assertIn("<h2>%d. " % k, page)
+            self.assertIn('<img src="findings/%s"' % name, page)
+        for name in STUDIES:
+            self.assertIn('<a href="%s/report.html">' % name, page)
+        self.assertIn("<table>", page)
+        self.assertEqual([l for l in page.splitlines() if l.startswith("|")], [],
+                         "a Markdown table left unconverted")
         # one figure per finding, each a PNG that was drawn (not an empty file)
         for name in FIGURES:
             png = os.path.join(self.out, "findings", name)
@@ -207,6 +218,7 @@ class EndToEnd(unittest.TestCase):
         self.assertEqual(code, 0, err)
         self.assertTrue(os.path.isfile(os.path.join(dest, "README.md")))
         self.assertTrue(os.path.isfile(os.path.join(dest, "validation.json")))
+        self.assertTrue(os.path.isfile(os.path.join(dest, "report.html")))
         for name, kind in STUDIES.items():
             self.assertTrue(os.path.isfile(os.path.join(dest, name, kind + ".json")))
             self.assertTrue(os.path.isfile(os.path.join(dest, name, "report.html")))
@@ -313,6 +325,16 @@ class Tables(unittest.TestCase):
             # final differences with their standard errors, sqrt(2 * 0.1^2 / 4)
             self.assertIn("- N = 50 − 25: 1 ± 0.071", r.stdout)
             self.assertIn("## 2. Oil: the shares of E_diss\n\nnot yet run", r.stdout)
+            # the same as the report page, without figures (none drawn here)
+            r = subprocess.run([sys.executable, "-B", script, "--html", tmp],
+                               capture_output=True, text=True, timeout=60)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertEqual(r.stdout.strip(), os.path.join(tmp, "report.html"))
+            with open(os.path.join(tmp, "report.html"), encoding="utf-8") as f:
+                page = f.read()
+            self.assertIn("<tr><td>N = 25 − 12</td><td>1</td><td>1.5</td><td>2</td></tr>", page)
+            self.assertIn("<h2>2. Oil: the shares of E_diss</h2>\n<p>not yet run</p>", page)
+            self.assertNotIn("<img", page)
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
 

@@ -1,7 +1,10 @@
 #!/usr/bin/python3
 """studies/validation/tables.py: the validation study's results as Markdown tables.
 
-Usage: tables.py OUT
+Usage: tables.py OUT           the tables, as Markdown, on stdout
+       tables.py --html OUT    the study's report page OUT/report.html: the same tables, each
+                               finding's figure (OUT/findings/, studies/validation/figures.py)
+                               and links to each study's own report (OUT/NAME/report.html)
 
 OUT is a validation study's output folder (studies/validation/run --out), or a folder that
 holds its collected copy (reports/validation/). The tables are read from OUT/validation.json
@@ -24,18 +27,25 @@ Numbers are means +- sample standard deviations over the members in the statisti
 them. A study that has not run (yet) prints "not yet run". The tables show what the study
 gave; the paper's values are there for reference only.
 
-Exit codes: 0 done; 2 bad input (no or malformed validation.json).
+Exit codes: 0 done; 2 bad input (no or malformed validation.json), or OUT/report.html
+cannot be written.
 """
 
+import html
 import json
 import math
 import os
 import signal
 import sys
+import tempfile
 
 PROG = "studies/validation/tables.py"
 SUMMARY_SCHEMA = "slosh-validation.summary/1"
 STUDIES = ("water-forced", "oil-forced", "water-coupled", "oil-coupled")
+# the figure of each section of render(), by its number (studies/validation/figures.py)
+FIGURES = {"1": "finding1-water-shares.png", "2": "finding2-oil-shares.png",
+           "3": "finding3-water-convergence.png", "4": "finding4-oil-convergence.png",
+           "5": "finding5-work.png", "6": "finding6-coupled-tank.png"}
 
 
 class BadInput(Exception):
@@ -292,13 +302,101 @@ def render(summary, out=None):
     return "\n".join(lines) + "\n"
 
 
+def inline(text):
+    """One line of render()'s Markdown as HTML: escapes, `code` and **bold**."""
+    out, code = [], False
+    for k, part in enumerate(text.replace("\\|", "|").split("`")):
+        part = html.escape(part)
+        if k % 2:
+            out.append("<code>%s</code>" % part)
+        else:
+            bits = part.split("**")
+            out.append("".join("<b>%s</b>" % b if j % 2 else b for j, b in enumerate(bits)))
+    return "".join(out)
+
+
+def to_html(markdown, out):
+    """render()'s Markdown (headings, paragraphs, lists, pipe tables) as the report page, with
+    each finding's figure after its heading where OUT/findings/ has it."""
+    body, table_rows, items = [], [], []
+
+    def flush():
+        if table_rows:
+            head, rows = table_rows[0], table_rows[2:]
+            body.append("<table>\n<tr>%s</tr>\n%s\n</table>" % (
+                "".join("<th>%s</th>" % inline(c) for c in head),
+                "\n".join("<tr>%s</tr>" % "".join("<td>%s</td>" % inline(c) for c in r)
+                          for r in rows)))
+            table_rows.clear()
+        if items:
+            body.append("<ul>\n%s\n</ul>" % "\n".join("<li>%s</li>" % inline(i) for i in items))
+            items.clear()
+
+    def cells(line):
+        return [c.strip() for c in line.strip().strip("|").replace("\\|", "\x00").split("|")]
+
+    for line in markdown.splitlines():
+        if line.startswith("|"):
+            if items:
+                flush()
+            table_rows.append([c.replace("\x00", "\\|") for c in cells(line)])
+            continue
+        if line.startswith("- "):
+            if table_rows:
+                flush()
+            items.append(line[2:])
+            continue
+        flush()
+        if line.startswith("# "):
+            body.append("<h1>%s</h1>" % inline(line[2:]))
+        elif line.startswith("## "):
+            title = line[3:]
+            body.append("<h2>%s</h2>" % inline(title))
+            fig = FIGURES.get(title.split(".")[0])
+            if fig and os.path.isfile(os.path.join(out, "findings", fig)):
+                body.append('<p><img src="findings/%s" alt="%s"></p>' % (fig, html.escape(title)))
+        elif line.strip():
+            body.append("<p>%s</p>" % inline(line))
+    flush()
+    links = ['<a href="%s/report.html">%s</a>' % (n, n) for n in STUDIES
+             if os.path.isfile(os.path.join(out, n, "report.html"))]
+    if links:
+        body.insert(2, "<p>Each study's own report: %s.</p>" % ", ".join(links))
+    return ("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+            "<title>slosh: the validation study</title>\n<style>\n"
+            "body { font-family: sans-serif; max-width: 70em; margin: 2em auto; "
+            "padding: 0 1em; color: #222; }\n"
+            "table { border-collapse: collapse; margin: 0.5em 0 1em; }\n"
+            "th, td { border: 1px solid #bbb; padding: 0.2em 0.5em; text-align: left; }\n"
+            "th { background: #eee; }\nimg { max-width: 100%%; }\n"
+            "code { background: #f4f4f4; }\n</style>\n</head>\n<body>\n%s\n</body>\n</html>\n"
+            % "\n".join(body))
+
+
+def write_page(out, text):
+    """OUT/report.html, written atomically (a temporary file renamed over it)."""
+    path = os.path.join(out, "report.html")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".report.html.", dir=out)
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except OSError as e:
+        raise BadInput("%s: cannot be written (%s)" % (path, e.strerror or e))
+    return path
+
+
 def main(argv):
     try:
+        page = len(argv) == 3 and argv[1] == "--html"
+        if page:
+            argv = [argv[0], argv[2]]
         if len(argv) != 2 or argv[1] in ("-h", "--help"):
             if len(argv) == 2:
                 print(__doc__.strip())
                 return 0
-            raise BadInput("expected one argument, the study's output folder (see --help)")
+            raise BadInput("expected one argument, the study's output folder, or --html and "
+                           "the folder (see --help)")
         path = os.path.join(argv[1], "validation.json")
         try:
             with open(path, encoding="utf-8") as f:
@@ -309,7 +407,11 @@ def main(argv):
             raise BadInput("%s: not JSON (%s)" % (path, e))
         if not isinstance(summary, dict) or summary.get("schema") != SUMMARY_SCHEMA:
             raise BadInput("%s: not a %s file" % (path, SUMMARY_SCHEMA))
-        sys.stdout.write(render(summary, argv[1]))
+        text = render(summary, argv[1])
+        if page:
+            print(write_page(argv[1], to_html(text, argv[1])))
+        else:
+            sys.stdout.write(text)
         return 0
     except BadInput as e:
         print("%s: error: %s" % (PROG, e), file=sys.stderr)
