@@ -12,7 +12,9 @@ into OUT/findings/ (8 x 4.5 in at 100 dpi), one per finding of docs/VALIDATION.m
                               (ensemble mean +- std), the paper's N = 400 values as lines
   finding2-oil-shares.png     the same for oil
   finding3-water-convergence.png  water: final E_diss/dE (mean +- std) against N, and the
-                              std against N; the observed order in the title
+                              std against N; the observed order in the title; below, from
+                              the levels' ensemble.json (OUT/NAME/N*/), the differences of
+                              the ensemble means between successive levels against t/T
   finding4-oil-convergence.png    the same for oil
   finding5-work.png           W_ext_dyn/dE against E_diss/dE at the finest level, water and oil
   finding6-coupled-tank.png   y_tank/A (mean +- std) against t/T, water and oil
@@ -129,8 +131,25 @@ def shares_figure(finding, fluid, out_dir, name):
     return save(fig, out_dir, name)
 
 
-def convergence_figure(finding, fluid, out_dir, name):
-    """Final E_diss/dE (mean +- std) against N, and the std against N."""
+def level_histories(out, summary, study):
+    """(N, t/T, ensemble-mean E_diss/dE) of every level of a study, from the levels'
+    ensemble.json beside the summary; [] where they are not there."""
+    levels = ((summary.get("studies") or {}).get(study) or {}).get("levels") or []
+    rows = []
+    for l in levels:
+        e = read_json(os.path.join(out, l.get("path") or "", "ensemble.json")) \
+            if isinstance(l, dict) and isinstance(l.get("path"), str) else None
+        t = e.get("t_over_T") if isinstance(e, dict) else None
+        m = (e.get("E_diss_over_dE") or {}).get("mean") if isinstance(e, dict) else None
+        if isinstance(t, list) and isinstance(m, list) and len(t) == len(m) and t:
+            rows.append((l.get("N"), t, m))
+    return sorted(rows, key=lambda r: r[0])
+
+
+def convergence_figure(finding, fluid, out_dir, name, histories=()):
+    """Final E_diss/dE (mean +- std) against N, and the std against N; with the levels'
+    histories, below them the differences of the ensemble means between successive levels
+    against t/T (an order shows as differences that shrink with N)."""
     levels = finding.get("levels") if isinstance(finding, dict) else None
     rows = [l for l in (levels or []) if isinstance(l, dict) and number(l.get("N"))
             and number(l.get("mean"))]
@@ -140,7 +159,27 @@ def convergence_figure(finding, fluid, out_dir, name):
     N = [l["N"] for l in rows]
     m = [l["mean"] for l in rows]
     s = [l["std"] if number(l.get("std")) else 0.0 for l in rows]
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=make_report.FIG_SIZE, dpi=make_report.FIG_DPI)
+    pairs = list(zip(histories, histories[1:]))
+    if len(pairs) >= 1:
+        w, h = make_report.FIG_SIZE
+        fig = plt.figure(figsize=(w, h * 1.6), dpi=make_report.FIG_DPI)
+        grid = fig.add_gridspec(2, 2, height_ratios=(1, 0.8))
+        a1, a2 = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[0, 1])
+        a3 = fig.add_subplot(grid[1, :])
+        for (Na, ta, ma), (Nb, tb, mb) in pairs:
+            # on the coarser level's grid points that the finer one also has
+            vb = dict(zip(tb, mb))
+            xs = [t for t, v in zip(ta, ma) if number(v) and number(vb.get(t))]
+            ys = [vb[t] - v for t, v in zip(ta, ma) if number(v) and number(vb.get(t))]
+            a3.plot(xs, ys, label="N = %s − %s" % (Nb, Na))
+        a3.axhline(0.0, color="grey", lw=0.8)
+        a3.set_xlabel("t/T")
+        a3.set_ylabel("difference of the\nensemble-mean E_diss/ΔE")
+        a3.legend(fontsize=8)
+        a3.grid(alpha=0.3)
+    else:
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=make_report.FIG_SIZE,
+                                     dpi=make_report.FIG_DPI)
     a1.errorbar(N, m, yerr=s, marker="o", capsize=3)
     a1.set_xlabel("N (particles across the fill height)")
     a1.set_ylabel("final E_diss/ΔE (mean ± std)")
@@ -241,9 +280,11 @@ def draw(out):
             ("finding2-oil-shares.png",
              lambda n: shares_figure(f.get("oil_laminar_share"), "oil", out_dir, n)),
             ("finding3-water-convergence.png",
-             lambda n: convergence_figure(f.get("water_convergence"), "water", out_dir, n)),
+             lambda n: convergence_figure(f.get("water_convergence"), "water", out_dir, n,
+                                          level_histories(out, summary, "water-forced"))),
             ("finding4-oil-convergence.png",
-             lambda n: convergence_figure(f.get("oil_convergence"), "oil", out_dir, n)),
+             lambda n: convergence_figure(f.get("oil_convergence"), "oil", out_dir, n,
+                                          level_histories(out, summary, "oil-forced"))),
             ("finding5-work.png", lambda n: work_figure(f.get("W_ext_dyn_vs_experiment"),
                                                         out_dir, n)),
             ("finding6-coupled-tank.png", lambda n: tank_figure(out, out_dir, n))):
