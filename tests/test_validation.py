@@ -254,7 +254,7 @@ class EndToEnd(unittest.TestCase):
         code, out, err = run_script("--slosh-study", EXE, "--out", src, "--status", *TINY)
         self.assertEqual(code, 0, err)
         self.assertNotIn("$ ", out, "--status prints no commands")
-        self.assertRegex(out, r"N = 10: 1 of 2 done; member 1 stopped at t/T = 0\.1 \(step \d+")
+        self.assertRegex(out, r"N = 10: 1 of 2 done; member 1 checkpointed at t/T = 0\.1 \(step \d+")
         self.assertRegex(out, r"N = 8: 1 of 2 done; member 0 to run afresh: its checkpoint "
                               r"cannot be read")
         self.assertIn("member 0: no checkpoint", out)
