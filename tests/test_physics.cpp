@@ -327,6 +327,33 @@ TEST(PhysicsHydrostatic, TankAtRestStaysHydrostaticN20) {
   expect_hydrostatic(r, c.fluid.g * c.tank.fill_height);
 }
 
+// The resting tank with the shifting at the forced cases' velocity scale (shift_U 2.33 m/s):
+// the shifting moves the liquid and feeds energy in (E_diss < 0, docs/VALIDATION.md,
+// hydrostatics), and with the smoothed surface switches and soft cap of the validation study
+// that energy is booked: the balance holds to 2.6e-5 dE over 1 s (measured), 1e-4 asserted
+// over 0.35 s. With the sharp switches and hard cap it fails at t = 0.30 s.
+TEST(PhysicsHydrostatic, ShiftedRestingTankKeepsItsBalanceOnTheSmoothedModel) {
+  Case c = builtin_case("hydrostatic");
+  c.numerics.N = 12;
+  c.numerics.shifting = true;
+  c.numerics.shift_U = 2.33;
+  c.numerics.fs_blend_surface = 0.1;
+  c.numerics.fs_blend_layer = 0.04;
+  c.numerics.shift_cap_knee = 0.8;
+  c.time.periods = 0.35 * c.motion.f;
+  Simulation sim(c, 1);
+  const RunResult r = sim.run();
+  const double dE = sim.dE();
+  std::printf("[shifted resting tank N=12 0.35 s] status %d, steps %ld, max |R|/dE %.3e, "
+              "E_diss/dE %.3e\n",
+              static_cast<int>(r.status), r.steps, r.max_abs_residual_over_dE,
+              sim.integrals().E_diss() / dE);
+  ASSERT_EQ(r.status, RunStatus::Ok) << r.message;
+  EXPECT_EQ(r.checked_steps, r.steps);
+  EXPECT_LT(r.max_abs_residual_over_dE, 1e-4);
+  EXPECT_LT(sim.integrals().E_diss() / dE, -1e-3) << "the shifting feeds energy in";
+}
+
 // 0.6 periods of the built-in forced-water case at N = 12 (the first upward acceleration
 // of about 10 g and the start of the first impact); 2 periods at N = 16 are in the long suite.
 TEST(PhysicsForcedWater, ShortRunStaysInTankN12) { expect_forced_ok(run_forced(12, 0.6), 0.6); }
