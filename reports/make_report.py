@@ -25,8 +25,10 @@ Figures (each one is skipped, with a note on the page, when its data are absent)
   force_raw.png            the same, unfiltered (linked from the page)
   work.png                 W_ext_dyn/dE against E_diss/dE (Fig. 11)
   tank_position.png        y_tank mean +- std per N, coupled cases only (Fig. 12)
-  convergence.png          |phi_N - phi_ext| against N (log-log) with the observed order,
-                           and phi against N with the Richardson value and the GCI band
+  convergence.png          |phi_N - phi_ext| against N (log-log) with the observed order
+                           (without a Richardson value: the differences between successive
+                           levels with their standard errors, beside slopes of order 1 and
+                           2), and phi against N with the Richardson value and the GCI band
 and a table of final values, balance residuals, wall times and throughput. The page opens
 with a summary (the result: final values, observed order, Richardson value and GCI; the
 energy balance; the cost) and a description of what was simulated, taken from the case in
@@ -852,9 +854,10 @@ def fig_convergence(study):
         ax1.yaxis.set_minor_formatter(tk.FuncFormatter(lambda v, _: "%g" % v))
         ax1.yaxis.set_major_formatter(tk.FuncFormatter(lambda v, _: "%g" % v))
         ax1.legend(fontsize=8, loc="lower left")
-    elif len(Ns) >= 2:
+    elif len(Ns) >= 2 and (np.abs(np.diff(ph)) > 0).any():
         # No extrapolated value: the differences between successive levels, which an order
         # needs to shrink, with the standard error of each difference from the members' spread
+        # where the level says how many members it has
         d = np.abs(np.diff(ph))
         n = np.array([num(get(lv, "members_in_statistics")) or float("nan")
                       for lv in sorted(get(c, "levels", default=[]),
@@ -863,15 +866,16 @@ def fig_convergence(study):
         se = (np.sqrt(sd[1:] ** 2 / n[1:] + sd[:-1] ** 2 / n[:-1]) if len(n) == len(Ns)
               else np.full(len(d), np.nan))
         ok = d > 0
+        has_se = bool(np.isfinite(se[ok]).any())
         ax1.errorbar(Ns[1:][ok], d[ok], yerr=np.where(np.isfinite(se[ok]), se[ok], 0), fmt="o-",
                      color="C0", capsize=3,
-                     label=r"$|\varphi_N - \varphi_{coarser}|$ ($\pm$ its standard error)")
-        if ok.any():
-            i = np.nonzero(ok)[0][0]
-            Nref = np.array([Ns[1], Ns[-1]])
-            for q, ls in ((1.0, ":"), (2.0, "--")):
-                ax1.plot(Nref, d[i] * (Nref / Ns[1 + i]) ** (-q), "k" + ls, lw=1,
-                         label="order %g" % q)
+                     label=r"$|\varphi_N - \varphi_{coarser}|$" +
+                     (r" ($\pm$ its standard error)" if has_se else ""))
+        i = np.nonzero(ok)[0][0]
+        Nref = np.array([Ns[0], Ns[-1]])
+        for q, ls in ((1.0, ":"), (2.0, "--")):
+            ax1.plot(Nref, d[i] * (Nref / Ns[1 + i]) ** (-q), "k" + ls, lw=1,
+                     label="order %g" % q)
         ax1.set_xscale("log")
         ax1.set_yscale("log")
         ax1.set_ylabel("difference between successive levels")

@@ -243,7 +243,8 @@ class EndToEnd(unittest.TestCase):
         os.remove(os.path.join(n10, "1", "run.json"))
         ck = os.path.join(n10, "1", "checkpoint.bin")
         self.assertTrue(os.path.isfile(ck), "a member keeps its final checkpoint")
-        # a damaged checkpoint: the member runs afresh and counts whole
+        # a damaged checkpoint: slosh-study would stop with exit 2 (bad input) until it is
+        # deleted; the member counts whole
         os.remove(os.path.join(n8, "0", "run.json"))
         with open(os.path.join(n8, "0", "checkpoint.bin"), "r+b") as f:
             f.truncate(60)
@@ -255,8 +256,8 @@ class EndToEnd(unittest.TestCase):
         self.assertEqual(code, 0, err)
         self.assertNotIn("$ ", out, "--status prints no commands")
         self.assertRegex(out, r"N = 10: 1 of 2 done; member 1 checkpointed at t/T = 0\.1 \(step \d+")
-        self.assertRegex(out, r"N = 8: 1 of 2 done; member 0 to run afresh: its checkpoint "
-                              r"cannot be read")
+        self.assertRegex(out, r"N = 8: 1 of 2 done; member 0: its checkpoint is not usable "
+                              r"\(.*\): slosh-study stops with exit 2 until it is deleted")
         self.assertIn("member 0: no checkpoint", out)
         rows = {tuple(l.split()[:2]): l for l in out.splitlines()
                 if l.startswith("  ") and len(l.split()) > 7 and l.split()[1].isdigit()}
@@ -265,6 +266,23 @@ class EndToEnd(unittest.TestCase):
         self.assertNotRegex(rows[("oil-coupled", "10")], r"1 of 2\s+0\s")
         after = sorted(os.path.join(r, f) for r, _, fs in os.walk(src) for f in fs)
         self.assertEqual(after, before, "--status wrote something")
+        # a shorter run: the checkpoint at t/T = 0.1 is past its end, so the member runs
+        # afresh (slosh-study's PastEnd) and counts whole
+        short = TINY[:7] + ["0.05"] + TINY[8:]
+        code, out, err = run_script("--slosh-study", EXE, "--out", src, "--status", *short)
+        self.assertEqual(code, 0, err)
+        self.assertIn("member 1: its checkpoint is at t/T = 0.1, past this run's end: it runs "
+                      "afresh", out)
+
+    def test_checkpoint_format_is_the_solvers(self):
+        """The script's CHECKPOINT_FORMAT is kFormat of harness/checkpoint.cpp."""
+        with open(os.path.join(SOURCE, "harness", "checkpoint.cpp"), encoding="utf-8") as f:
+            cpp = re.search(r"kFormat = (\d+);", f.read())
+        with open(SCRIPT, encoding="utf-8") as f:
+            py = re.search(r"^CHECKPOINT_FORMAT = (\d+)", f.read(), re.M)
+        self.assertIsNotNone(cpp)
+        self.assertIsNotNone(py)
+        self.assertEqual(cpp.group(1), py.group(1))
 
 
     def test_6_tables_print_the_summarys_numbers(self):
@@ -321,7 +339,7 @@ class Tables(unittest.TestCase):
             self.assertIn("| E_diss/ΔE, ensemble means | t/T = 1 | t/T = 1.5 | t/T = 2 |", r.stdout)
             self.assertIn("| N = 25 − 12 | 1 | 1.5 | 2 |", r.stdout)
             self.assertIn("| N = 50 − 25 | 0.5 | 0.75 | 1 |", r.stdout)
-            self.assertIn("| ratio (N = 50 − 25) / (25 − 12) | 0.5 | 0.5 | 0.5 |", r.stdout)
+            self.assertIn("| ratio (N = 50 − 25) / (25 − 12) | 0.50 | 0.50 | 0.50 |", r.stdout)
             # final differences with their standard errors, sqrt(2 * 0.1^2 / 4)
             self.assertIn("- N = 50 − 25: 1 ± 0.071", r.stdout)
             self.assertIn("## 2. Oil: the shares of E_diss\n\nnot yet run", r.stdout)
@@ -335,6 +353,45 @@ class Tables(unittest.TestCase):
             self.assertIn("<tr><td>N = 25 − 12</td><td>1</td><td>1.5</td><td>2</td></tr>", page)
             self.assertIn("<h2>2. Oil: the shares of E_diss</h2>\n<p>not yet run</p>", page)
             self.assertNotIn("<img", page)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+    def test_odd_entries_give_a_table_or_one_line_never_a_traceback(self):
+        tmp = tempfile.mkdtemp(prefix="slosh_test_validation_tables_", dir=scratch_root())
+        try:
+            script = os.path.join(SOURCE, "studies", "validation", "tables.py")
+            level = {"N": 25, "path": 7, "members": "4", "members_in_statistics": None,
+                     "final_E_diss_over_dE": {"mean": 1.0, "std": "x", "n": "4"},
+                     "final_shares": {"share_E_V": {"mean": None, "std": 0.1, "n": "4"}}}
+            odd = [
+                {"studies": {"water-forced": {"levels": [level, dict(level, N=50)]}}},
+                {"studies": {"water-forced": {"levels": [{"final_E_diss_over_dE": {"mean": 2}}]}}},
+                {"studies": {"water-forced": {"levels": "none"}}, "problems": ["a\nb"]},
+                {"studies": [], "findings": {"coupled_tank_motion": {"water": {"tank": 3}}}},
+                {"findings": {"water_convergence": {"std_over_mean_oil_over_water": [1]}}},
+            ]
+            for k, extra in enumerate(odd):
+                d = os.path.join(tmp, str(k))
+                os.makedirs(d)
+                summary = {"schema": "slosh-validation.summary/1", "findings": {}}
+                summary.update(extra)
+                with open(os.path.join(d, "validation.json"), "w") as f:
+                    json.dump(summary, f)
+                for args in ([d], ["--html", d]):
+                    with self.subTest(summary=k, args=args[0]):
+                        r = subprocess.run([sys.executable, "-B", script] + args,
+                                           capture_output=True, text=True, timeout=60)
+                        self.assertIn(r.returncode, (0, 2), r.stderr)
+                        self.assertNotIn("Traceback", r.stderr)
+                        if r.returncode == 2:
+                            self.assertEqual(len(r.stderr.strip().splitlines()), 1, r.stderr)
+            # the page gets the mode of a file made with the umask, not mkstemp's 0600
+            umask = os.umask(0)
+            os.umask(umask)
+            page = os.path.join(tmp, "0", "report.html")
+            self.assertTrue(os.path.exists(page))
+            self.assertEqual(os.stat(page).st_mode & 0o777, 0o666 & ~umask)
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
 

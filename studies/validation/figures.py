@@ -19,12 +19,14 @@ into OUT/findings/ (8 x 4.5 in at 100 dpi), one per finding of docs/VALIDATION.m
   finding5-work.png           W_ext_dyn/dE against E_diss/dE at the finest level, water and oil
   finding6-coupled-tank.png   y_tank/A (mean +- std) against t/T, water and oil
 
-A figure whose data are absent (a study not run yet) is skipped and named on stdout. The
-figures show what the study gave; the paper's values are drawn for reference only.
+A figure whose data are absent (a study not run yet) is skipped and named on stdout, and a
+figure of that name left from an earlier call is removed, so that OUT/findings/ holds only
+figures of this summary. The figures show what the study gave; the paper's values are drawn
+for reference only.
 
 Exit codes: 0 done (also when figures were skipped); 2 bad input (no or malformed
-validation.json); 3 matplotlib or numpy cannot be imported (Debian's python3-matplotlib,
-python3-numpy; run with /usr/bin/python3). MPLCONFIGDIR is pointed at a temporary folder
+validation.json); 3 matplotlib (3.4 or later: Debian 12 has 3.6) or numpy cannot be imported
+(Debian's python3-matplotlib, python3-numpy; run with /usr/bin/python3). MPLCONFIGDIR is pointed at a temporary folder
 when unset, so nothing is written to the home directory.
 """
 
@@ -292,6 +294,9 @@ def draw(out):
     for n in made:
         say("figure: %s" % os.path.join(out_dir, n))
     for n in skipped:
+        stale = os.path.join(out_dir, n)
+        if os.path.isfile(stale):
+            os.remove(stale)  # drawn from an earlier summary: not this one's
         say("figure skipped (its data are absent): %s" % n)
     return made, skipped
 

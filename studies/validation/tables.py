@@ -8,8 +8,9 @@ Usage: tables.py OUT           the tables, as Markdown, on stdout
 
 OUT is a validation study's output folder (studies/validation/run --out), or a folder that
 holds its collected copy (reports/validation/). The tables are read from OUT/validation.json
-("slosh-validation.summary/1") alone and printed on stdout, one section per finding of
-docs/VALIDATION.md, in the order and with the keys that document names:
+("slosh-validation.summary/1") and, for the differences between levels over time, from the
+levels' OUT/NAME/N*/ensemble.json where they are there; they are printed one section per
+finding of docs/VALIDATION.md, in the order and with the keys that document names:
 
   1. water's shares of E_diss per N, beside the paper's (findings.water_dissipation_shares)
   2. the same for oil (findings.oil_laminar_share)
@@ -27,8 +28,8 @@ Numbers are means +- sample standard deviations over the members in the statisti
 them. A study that has not run (yet) prints "not yet run". The tables show what the study
 gave; the paper's values are there for reference only.
 
-Exit codes: 0 done; 2 bad input (no or malformed validation.json), or OUT/report.html
-cannot be written.
+Exit codes: 0 done; 2 bad input (no or malformed validation.json, or one whose entries have
+unexpected types), or OUT/report.html cannot be written.
 """
 
 import html
@@ -109,11 +110,11 @@ def shares_section(summary, name, paper):
             ("E_tic", "share_E_tic", "final_shares_of_E_N_terms", None)):
         p = number(paper.get(pkey)) if pkey else None
         rows.append([label] + [pm(get(l, where, key)) for l in lv] + [g(p) if p else ""])
-    n = sorted({get(l, "final_shares", "share_E_V", "n") for l in lv} - {None})
-    head = ["share of E_diss"] + ["N = %s" % l.get("N") for l in lv] + [
+    n = sorted({number(get(l, "final_shares", "share_E_V", "n")) for l in lv} - {None})
+    head = ["share of E_diss"] + ["N = %s" % l.get("N", "?") for l in lv] + [
         "the paper (N = %s, %s T)" % (paper.get("N", "?"), paper.get("t_over_T", "?"))]
     return ("t/T = %s, n = %s members per level\n\n" % (
-        g(get(lv[-1], "t_over_T_end")), "/".join(str(x) for x in n) or "?") + table(head, rows))
+        g(get(lv[-1], "t_over_T_end")), "/".join("%g" % x for x in n) or "?") + table(head, rows))
 
 
 def history_table(out, lv):
@@ -121,7 +122,10 @@ def history_table(out, lv):
     period, from the levels' ensemble.json (None where they are not there)."""
     hist = []
     for l in lv:
-        e = read_json(os.path.join(out, l.get("path") or "", "ensemble.json"))
+        path = l.get("path")
+        if not isinstance(path, str):
+            return None
+        e = read_json(os.path.join(out, path, "ensemble.json"))
         t, m = get(e, "t_over_T"), get(e, "E_diss_over_dE", "mean")
         if not (isinstance(t, list) and isinstance(m, list) and len(t) == len(m) and t):
             return None
@@ -138,7 +142,7 @@ def history_table(out, lv):
 
     rows = []
     for (a, b), (ha, hb) in zip(zip(lv, lv[1:]), zip(hist, hist[1:])):
-        rows.append(["N = %s − %s" % (b["N"], a["N"])] +
+        rows.append(["N = %s − %s" % (b.get("N", "?"), a.get("N", "?"))] +
                     [g(ratio_or_diff(at(hb, x), at(ha, x))) for x in xs])
     if len(lv) >= 3:
         for i in range(len(lv) - 2):
@@ -146,9 +150,11 @@ def history_table(out, lv):
             for x in xs:
                 d1 = ratio_or_diff(at(hist[i + 1], x), at(hist[i], x))
                 d2 = ratio_or_diff(at(hist[i + 2], x), at(hist[i + 1], x))
-                r.append(g(ratio(d2, d1), 2))
+                q = ratio(d2, d1)
+                r.append("–" if q is None else "%.2f" % q)
             rows.append(["ratio (N = %s − %s) / (%s − %s)"
-                         % (lv[i + 2]["N"], lv[i + 1]["N"], lv[i + 1]["N"], lv[i]["N"])] + r)
+                         % (lv[i + 2].get("N", "?"), lv[i + 1].get("N", "?"),
+                            lv[i + 1].get("N", "?"), lv[i].get("N", "?"))] + r)
     return table(["E_diss/ΔE, ensemble means"] + ["t/T = %g" % x for x in xs], rows)
 
 
@@ -172,7 +178,8 @@ def convergence_section(summary, name, finding, out=None):
     rows = []
     for l in lv:
         e = l["final_E_diss_over_dE"]
-        rows.append(["N = %s" % l["N"], "%s (n = %s)" % (pm(e), e.get("n", "?")),
+        n = number(e.get("n"))
+        rows.append(["N = %s" % l.get("N", "?"), "%s (n = %s)" % (pm(e), "?" if n is None else "%g" % n),
                      g(ratio(get(e, "std"), get(e, "mean"))),
                      pm(get(l, "final_W_ext_dyn_over_dE")),
                      g(get(l, "max_abs_residual_over_dE"), 2)])
@@ -182,11 +189,12 @@ def convergence_section(summary, name, finding, out=None):
         ea, eb = a["final_E_diss_over_dE"], b["final_E_diss_over_dE"]
         d = eb["mean"] - ea["mean"]
         se = None
-        if all(number(x) is not None for x in (ea.get("std"), eb.get("std"))) and \
-                ea.get("n") and eb.get("n"):
-            se = math.sqrt(ea["std"] ** 2 / ea["n"] + eb["std"] ** 2 / eb["n"])
+        na, nb = number(ea.get("n")), number(eb.get("n"))
+        if all(number(x) is not None for x in (ea.get("std"), eb.get("std"))) and na and nb:
+            se = math.sqrt(ea["std"] ** 2 / na + eb["std"] ** 2 / nb)
         text.append("- N = %s − %s: %s%s (the difference of the means%s)"
-                    % (b["N"], a["N"], g(d), " ± %s" % g(se, 2) if se is not None else "",
+                    % (b.get("N", "?"), a.get("N", "?"), g(d),
+                       " ± %s" % g(se, 2) if se is not None else "",
                        ", ± its standard error" if se is not None else ""))
     for key, what in (("observed_order", "final E_diss/ΔE"),
                       ("observed_order_history", "E_diss/ΔE(t/T)")):
@@ -242,8 +250,9 @@ def coupled_section(finding):
             rows.append([fluid] + ["not yet run"] + [""] * 9)
             continue
         t = f.get("tank") or {}
+        n = number(get(f, "E_diss_over_dE", "n"))
         rows.append([fluid, f.get("N", "?"), "%s (n = %s)" % (pm(f.get("E_diss_over_dE")),
-                                                              get(f, "E_diss_over_dE", "n")),
+                                                              "?" if n is None else "%g" % n),
                      pm(f.get("E_friction_over_dE")), pm(f.get("liquid_share_of_dissipation")),
                      g(t.get("frequency_hz"), 4), g(t.get("rigid_liquid_frequency_hz"), 4),
                      g(t.get("amplitude_last_period_over_A")), g(t.get("y_std_end_over_A"), 2),
@@ -267,14 +276,14 @@ def balance_section(summary):
     problems = get(summary, "problems") or []
     return (table(["study", "N", "members in the statistics", "status", "max \\|R\\|/ΔE"],
                   rows) if rows else "not yet run") + (
-        "\n\nProblems: " + "; ".join(str(p) for p in problems) if problems else
+        "\n\nProblems: " + "; ".join(" ".join(str(p).split()) for p in problems) if problems else
         "\n\nProblems: none")
 
 
 def render(summary, out=None):
     F = summary.get("findings")
     if not isinstance(F, dict):
-        raise BadInput("validation.json: no \"findings\"")
+        raise BadInput("no \"findings\"")
     size = summary.get("size") or {}
     lines = ["# The validation study's results",
            "",
@@ -376,12 +385,18 @@ def to_html(markdown, out):
 def write_page(out, text):
     """OUT/report.html, written atomically (a temporary file renamed over it)."""
     path = os.path.join(out, "report.html")
+    tmp = None
     try:
         fd, tmp = tempfile.mkstemp(prefix=".report.html.", dir=out)
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write(text)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # as a file the page's reader opens (mkstemp: 0600)
         os.replace(tmp, path)
     except OSError as e:
+        if tmp and os.path.exists(tmp):
+            os.remove(tmp)
         raise BadInput("%s: cannot be written (%s)" % (path, e.strerror or e))
     return path
 
@@ -391,6 +406,8 @@ def main(argv):
         page = len(argv) == 3 and argv[1] == "--html"
         if page:
             argv = [argv[0], argv[2]]
+        elif "--html" in argv[1:]:
+            raise BadInput("--html: expected the study's output folder after it (see --help)")
         if len(argv) != 2 or argv[1] in ("-h", "--help"):
             if len(argv) == 2:
                 print(__doc__.strip())
@@ -407,7 +424,13 @@ def main(argv):
             raise BadInput("%s: not JSON (%s)" % (path, e))
         if not isinstance(summary, dict) or summary.get("schema") != SUMMARY_SCHEMA:
             raise BadInput("%s: not a %s file" % (path, SUMMARY_SCHEMA))
-        text = render(summary, argv[1])
+        try:
+            text = render(summary, argv[1])
+        except BadInput as e:
+            raise BadInput("%s: %s" % (path, e))
+        except (TypeError, KeyError, ValueError, AttributeError, IndexError) as e:
+            raise BadInput("%s: an entry of an unexpected type or shape (%s: %s)"
+                           % (path, type(e).__name__, e))
         if page:
             print(write_page(argv[1], to_html(text, argv[1])))
         else:
