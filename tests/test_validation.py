@@ -312,6 +312,24 @@ class EndToEnd(unittest.TestCase):
                 self.assertEqual(len(cells), 1, block)
 
 
+    def test_7_a_level_without_members_scales_the_measured_dt_of_its_neighbour(self):
+        src = os.path.join(self.tmp, "scaled")
+        shutil.copytree(self.out, src)
+        shutil.rmtree(os.path.join(src, "water-forced", "N10"))
+        dts = []
+        for k in (0, 1):
+            r = read_json(os.path.join(src, "water-forced", "N8", "members", str(k), "run.json"))
+            dts.append(r["t_reached"] / r["steps"])
+        with open(SCRIPT, encoding="utf-8") as f:
+            e = float(re.search(r"^RELAX_DT_EXPONENT = ([0-9.]+)", f.read(), re.M).group(1))
+        want = sum(dts) / 2 * (8 / 10) ** e  # the case files' numerics: ark4, shift_relax
+        code, out, err = run_script("--slosh-study", EXE, "--out", src, "--dry-run", *TINY)
+        self.assertEqual(code, 0, err)
+        row = next(l for l in out.splitlines() if l.split()[:2] == ["water-forced", "10"])
+        self.assertEqual(row.split()[4], "%.3g" % want, row)
+        self.assertIn("2 of 2", row)
+
+
 class Tables(unittest.TestCase):
     def test_differences_every_half_period_from_the_levels_ensembles(self):
         """tables.py on a made-up summary of three levels whose histories are known: the
