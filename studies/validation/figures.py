@@ -17,7 +17,8 @@ into OUT/findings/ (8 x 4.5 in at 100 dpi), one per finding of docs/VALIDATION.m
                               the ensemble means between successive levels against t/T
   finding4-oil-convergence.png    the same for oil
   finding5-work.png           W_ext_dyn/dE against E_diss/dE at the finest level, water and oil
-  finding6-coupled-tank.png   y_tank/A (mean +- std) against t/T, water and oil
+  finding6-coupled-tank.png   y_tank/A (mean +- std) against t/T, water and oil, with each
+                              liquid's share of the system's loss in the legend
 
 A figure whose data are absent (a study not run yet) is skipped and named on stdout, and a
 figure of that name left from an earlier call is removed, so that OUT/findings/ holds only
@@ -229,8 +230,10 @@ def work_figure(finding, out_dir, name):
     return save(fig, out_dir, name)
 
 
-def tank_figure(out, out_dir, name):
-    """y_tank/A (mean +- std) against t/T for the coupled water and oil ensembles."""
+def tank_figure(out, out_dir, name, finding=None):
+    """y_tank/A (mean +- std) against t/T for the coupled water and oil ensembles; the legend
+    gives each liquid's share of the system's loss (E_diss / (E_diss + E_friction)) where the
+    summary's finding has it."""
     fig, ax = plt.subplots(figsize=make_report.FIG_SIZE, dpi=make_report.FIG_DPI)
     drawn = False
     for fluid in ("water", "oil"):
@@ -250,8 +253,15 @@ def tank_figure(out, out_dir, name):
         ts = [p[0] for p in pairs]
         ms = [p[1] / A for p in pairs]
         ss = [p[2] / A for p in pairs]
-        line, = ax.plot(ts, ms, label="%s, N = %s, %s members" %
-                        (fluid, e.get("N", "?"), e.get("members_in_statistics", "?")))
+        share = ((finding or {}).get(fluid) or {}).get("liquid_share_of_dissipation") \
+            if isinstance(finding, dict) else None
+        extra = ""
+        if isinstance(share, dict) and number(share.get("mean")):
+            extra = "; the liquid's share of the loss %.3g" % share["mean"]
+            if number(share.get("std")):
+                extra += " ± %.2g" % share["std"]
+        line, = ax.plot(ts, ms, label="%s, N = %s, %s members%s" %
+                        (fluid, e.get("N", "?"), e.get("members_in_statistics", "?"), extra))
         ax.fill_between(ts, [a - b for a, b in zip(ms, ss)], [a + b for a, b in zip(ms, ss)],
                         color=line.get_color(), alpha=0.25, lw=0)
         drawn = True
@@ -289,7 +299,8 @@ def draw(out):
                                           level_histories(out, summary, "oil-forced"))),
             ("finding5-work.png", lambda n: work_figure(f.get("W_ext_dyn_vs_experiment"),
                                                         out_dir, n)),
-            ("finding6-coupled-tank.png", lambda n: tank_figure(out, out_dir, n))):
+            ("finding6-coupled-tank.png",
+             lambda n: tank_figure(out, out_dir, n, f.get("coupled_tank_motion")))):
         (made if make(name) else skipped).append(name)
     for n in made:
         say("figure: %s" % os.path.join(out_dir, n))
