@@ -273,6 +273,14 @@ class EndToEnd(unittest.TestCase):
         self.assertEqual(code, 0, err)
         self.assertIn("member 1: its checkpoint is at t/T = 0.1, past this run's end: it runs "
                       "afresh", out)
+        # a longer run: every finished member extends from its final checkpoint at t/T = 0.1,
+        # half of it is left, and --status says how long that takes at the member's pace
+        longer = TINY[:7] + ["0.2"] + TINY[8:]
+        code, out, err = run_script("--slosh-study", EXE, "--out", src, "--status", *longer)
+        self.assertEqual(code, 0, err)
+        self.assertRegex(out, r"N = 10: 0 of 2 done; member 0 checkpointed at t/T = 0\.1 "
+                              r"\(step \d+, \d+ s of wall time, about \d+ s to go at its "
+                              r"pace so far\)")
 
     def test_checkpoint_format_is_the_solvers(self):
         """The script's CHECKPOINT_FORMAT is kFormat of harness/checkpoint.cpp."""
