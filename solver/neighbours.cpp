@@ -131,18 +131,25 @@ void NeighbourList::filter(const NeighbourList& cand, const double* x, const dou
     std::uint32_t longest = 0;
 #pragma omp parallel for schedule(static) reduction(max : longest)
     for (std::size_t i = 0; i < nf; ++i) {
-      const std::uint32_t* in = cand.of(i);
-      std::uint32_t* out = index_.data() + i * capacity_;
+      const std::uint32_t* __restrict in = cand.of(i);
+      std::uint32_t* __restrict out = index_.data() + i * capacity_;
       const std::uint32_t nfl = cand.fluid_count(i), cnt = cand.count(i);
       const std::uint32_t last = static_cast<std::uint32_t>(capacity_) - 1;
+      const double xi = x[i], yi = y[i];
       std::uint32_t k = 0;
-      for (std::uint32_t c = 0; c < cnt; ++c) {
-        if (c == nfl) fluid_count_[i] = k;
-        const std::uint32_t j = in[c];
-        out[std::min(k, last)] = j;  // kept only if within the radius (branch-free compaction)
-        k += within(i, j) ? 1u : 0u;
-      }
-      if (nfl == cnt) fluid_count_[i] = k;
+      // kept only if within the radius (branch-free compaction); the fluid part, then the
+      // ghosts
+      const auto part = [&](std::uint32_t c0, std::uint32_t c1) {
+        for (std::uint32_t c = c0; c < c1; ++c) {
+          const std::uint32_t j = in[c];
+          const double rx = xi - x[j], ry = yi - y[j];
+          out[std::min(k, last)] = j;
+          k += rx * rx + ry * ry < r2max ? 1u : 0u;
+        }
+      };
+      part(0, nfl);
+      fluid_count_[i] = k;
+      part(nfl, cnt);
       count_[i] = k;
       longest = std::max(longest, k);
     }
