@@ -823,14 +823,17 @@ def fig_convergence(study):
     for lv in get(c, "levels", default=[]):
         N, m, s = num(get(lv, "N")), num(get(lv, "final_E_diss_over_dE", "mean")), \
             num(get(lv, "final_E_diss_over_dE", "std"))
+        n = num(get(lv, "members_in_statistics"))
         if N is not None and N > 0 and m is not None and math.isfinite(m):
-            levels.append((N, m, s if s is not None else float("nan")))
+            levels.append((N, m, s if s is not None else float("nan"),
+                           n if n is not None else float("nan")))
     if not levels:
         raise Skip("convergence.json has no level with a final E_diss_over_dE mean")
     levels.sort()
     Ns = np.array([l[0] for l in levels])
     ph = np.array([l[1] for l in levels])
     sd = np.array([l[2] for l in levels])
+    nm = np.array([l[3] for l in levels])  # members in the statistics
     p = num(get(c, "observed_order", "p"))
     method = get(c, "observed_order", "method", default="?")
     status = get(c, "observed_order", "status", default="?")
@@ -859,12 +862,7 @@ def fig_convergence(study):
         # needs to shrink, with the standard error of each difference from the members' spread
         # where the level says how many members it has
         d = np.abs(np.diff(ph))
-        n = np.array([num(get(lv, "members_in_statistics")) or float("nan")
-                      for lv in sorted(get(c, "levels", default=[]),
-                                       key=lambda lv: num(get(lv, "N")) or 0)
-                      if num(get(lv, "N")) in set(Ns.tolist())], dtype=float)
-        se = (np.sqrt(sd[1:] ** 2 / n[1:] + sd[:-1] ** 2 / n[:-1]) if len(n) == len(Ns)
-              else np.full(len(d), np.nan))
+        se = np.sqrt(sd[1:] ** 2 / nm[1:] + sd[:-1] ** 2 / nm[:-1])
         ok = d > 0
         has_se = bool(np.isfinite(se[ok]).any())
         ax1.errorbar(Ns[1:][ok], d[ok], yerr=np.where(np.isfinite(se[ok]), se[ok], 0), fmt="o-",

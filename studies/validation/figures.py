@@ -50,17 +50,19 @@ def wrapped(title):
     return "\n".join(textwrap.wrap(title, 105))
 
 
-def load_make_report():
-    """reports/make_report.py as a module: its figure size, saving and matplotlib set-up"""
-    path = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
-        os.path.abspath(__file__)))), "reports", "make_report.py")
-    spec = importlib.util.spec_from_file_location("make_report", path)
+def load_module(name, path):
+    spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
 
 
-make_report = load_make_report()
+HERE = os.path.dirname(os.path.abspath(__file__))
+# reports/make_report.py: its figure size, saving and matplotlib set-up
+make_report = load_module("make_report", os.path.join(os.path.dirname(os.path.dirname(HERE)),
+                                                      "reports", "make_report.py"))
+# tables.py (standard library only): the levels' histories, read as the tables read them
+tables = load_module("validation_tables", os.path.join(HERE, "tables.py"))
 
 
 class BadInput(Exception):
@@ -140,12 +142,9 @@ def level_histories(out, summary, study):
     levels = ((summary.get("studies") or {}).get(study) or {}).get("levels") or []
     rows = []
     for l in levels:
-        e = read_json(os.path.join(out, l.get("path") or "", "ensemble.json")) \
-            if isinstance(l, dict) and isinstance(l.get("path"), str) else None
-        t = e.get("t_over_T") if isinstance(e, dict) else None
-        m = (e.get("E_diss_over_dE") or {}).get("mean") if isinstance(e, dict) else None
-        if isinstance(t, list) and isinstance(m, list) and len(t) == len(m) and t:
-            rows.append((l.get("N"), t, m))
+        h = tables.level_history(out, l)
+        if h is not None:
+            rows.append((l.get("N"),) + h)
     return sorted(rows, key=lambda r: r[0])
 
 

@@ -117,19 +117,24 @@ def shares_section(summary, name, paper):
         g(get(lv[-1], "t_over_T_end")), "/".join("%g" % x for x in n) or "?") + table(head, rows))
 
 
+def level_history(out, level):
+    """(t/T, ensemble-mean E_diss/dE) of a level of the summary, from its ensemble.json
+    beside it (OUT/path/ensemble.json), or None where it is not there. figures.py draws the
+    same histories."""
+    path = level.get("path") if isinstance(level, dict) else None
+    e = read_json(os.path.join(out, path, "ensemble.json")) if isinstance(path, str) else None
+    t, m = get(e, "t_over_T"), get(e, "E_diss_over_dE", "mean")
+    if isinstance(t, list) and isinstance(m, list) and len(t) == len(m) and t:
+        return t, m
+    return None
+
+
 def history_table(out, lv):
     """The differences of the ensemble-mean E_diss/dE between successive levels every half
     period, from the levels' ensemble.json (None where they are not there)."""
-    hist = []
-    for l in lv:
-        path = l.get("path")
-        if not isinstance(path, str):
-            return None
-        e = read_json(os.path.join(out, path, "ensemble.json"))
-        t, m = get(e, "t_over_T"), get(e, "E_diss_over_dE", "mean")
-        if not (isinstance(t, list) and isinstance(m, list) and len(t) == len(m) and t):
-            return None
-        hist.append((t, m))
+    hist = [level_history(out, l) for l in lv]
+    if None in hist:
+        return None
     end = min(h[0][-1] for h in hist)
     xs = [0.5 * k for k in range(2, int(2 * end + 1e-9) + 1)]
     if not xs:
@@ -140,25 +145,19 @@ def history_table(out, lv):
         i = min(range(len(t)), key=lambda k: abs(t[k] - x))
         return number(m[i])
 
-    rows = []
-    for (a, b), (ha, hb) in zip(zip(lv, lv[1:]), zip(hist, hist[1:])):
-        rows.append(["N = %s − %s" % (b.get("N", "?"), a.get("N", "?"))] +
-                    [g(ratio_or_diff(at(hb, x), at(ha, x))) for x in xs])
-    if len(lv) >= 3:
-        for i in range(len(lv) - 2):
-            r = []
-            for x in xs:
-                d1 = ratio_or_diff(at(hist[i + 1], x), at(hist[i], x))
-                d2 = ratio_or_diff(at(hist[i + 2], x), at(hist[i + 1], x))
-                q = ratio(d2, d1)
-                r.append("–" if q is None else "%.2f" % q)
-            rows.append(["ratio (N = %s − %s) / (%s − %s)"
-                         % (lv[i + 2].get("N", "?"), lv[i + 1].get("N", "?"),
-                            lv[i + 1].get("N", "?"), lv[i].get("N", "?"))] + r)
+    # the differences between successive levels at each x, then the ratio of each two
+    diffs = [[difference(at(hb, x), at(ha, x)) for x in xs] for ha, hb in zip(hist, hist[1:])]
+    Ns = [l.get("N", "?") for l in lv]
+    rows = [["N = %s − %s" % (Ns[i + 1], Ns[i])] + [g(d) for d in row]
+            for i, row in enumerate(diffs)]
+    for i, (lo, hi) in enumerate(zip(diffs, diffs[1:])):
+        rows.append(["ratio (N = %s − %s) / (%s − %s)" % (Ns[i + 2], Ns[i + 1], Ns[i + 1], Ns[i])]
+                    + ["–" if q is None else "%.2f" % q
+                       for q in (ratio(d2, d1) for d1, d2 in zip(lo, hi))])
     return table(["E_diss/ΔE, ensemble means"] + ["t/T = %g" % x for x in xs], rows)
 
 
-def ratio_or_diff(a, b):
+def difference(a, b):
     return a - b if a is not None and b is not None else None
 
 
