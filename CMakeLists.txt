@@ -106,6 +106,20 @@ foreach(group EndToEnd BadInput Tables)
 endforeach()
 # ---- end of the validation test -------------------------------------------------------------
 
+# ---- reports/make_report.py input checks (Python test, /usr/bin/python3) -------------------
+# tests/test_report_input.py: bad report JSON (schema, missing or mistyped keys, series or
+# histories off their time grid, missing levels) exits 2 with one line naming the file and the
+# key and leaves the folder as it was; valid input (reports/fixtures, the thinned members of
+# reports/validation) still gives a page. Copies of committed reports, no simulation; ~15 s.
+# Scratch files in build/test-tmp.
+foreach(group Valid BadRun BadEnsemble BadConvergence)
+  add_test(NAME report_input.${group}
+           COMMAND /usr/bin/python3 -B ${CMAKE_SOURCE_DIR}/tests/test_report_input.py ${group})
+  set_tests_properties(report_input.${group} PROPERTIES LABELS report_input TIMEOUT 120
+                       ENVIRONMENT ${SLOSH_PY_TEST_ENV})
+endforeach()
+# ---- end of the report input test -----------------------------------------------------------
+
 # ---- README.md and docs/ (Python test, /usr/bin/python3) -----------------------------------
 # tests/test_docs.py: Links (relative links, anchors and repository paths of README.md and
 # docs/*.md exist), Rules (README length and first commands, every page opens with a

@@ -3,6 +3,7 @@
 // check, so the key paths cannot drift between them. Range checks are in validate_case.
 #include "case_io.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <climits>
 #include <cmath>
@@ -10,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <memory>
 #include <sstream>
 #include <type_traits>
 #include <utility>
@@ -452,6 +454,50 @@ bool is_builtin(const std::string& name) {
 std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
 
 /// nlohmann's message without its "[json.exception.parse_error.101] " tag.
+/// A parser callback that records, in `found`, the key path of the first key that appears
+/// twice in one object ("fluid.rho0"; array elements as "[]"). nlohmann::json keeps the last
+/// value of a repeated key without a word, so a case file edited by hand could be misread.
+json::parser_callback_t duplicate_key_finder(std::string& found) {
+  struct Level {
+    std::vector<std::string> keys;  // the keys seen in this object (objects are small)
+    std::string name;               // the key path of this object or array
+    bool object = false;
+  };
+  auto levels = std::make_shared<std::vector<Level>>();
+  auto pending = std::make_shared<std::string>();  // the key whose value is parsed next
+  return [levels, pending, &found](int, json::parse_event_t event, json& parsed) {
+    const auto child_name = [&] {
+      if (levels->empty()) return std::string();
+      const Level& up = levels->back();
+      if (!up.object) return up.name + "[]";
+      return up.name.empty() ? *pending : up.name + "." + *pending;
+    };
+    switch (event) {
+      case json::parse_event_t::object_start:
+      case json::parse_event_t::array_start:
+        levels->push_back({{}, child_name(), event == json::parse_event_t::object_start});
+        break;
+      case json::parse_event_t::object_end:
+      case json::parse_event_t::array_end:
+        if (!levels->empty()) levels->pop_back();
+        break;
+      case json::parse_event_t::key: {
+        *pending = parsed.is_string() ? parsed.get<std::string>() : parsed.dump();
+        auto& keys = levels->back().keys;
+        if (std::find(keys.begin(), keys.end(), *pending) != keys.end()) {
+          if (found.empty()) found = child_name();
+        } else {
+          keys.push_back(*pending);
+        }
+        break;
+      }
+      case json::parse_event_t::value:
+        break;
+    }
+    return true;
+  };
+}
+
 std::string parse_message(const std::string& what) {
   std::string s = first_line(what);
   if (!s.empty() && s[0] == '[') {
@@ -568,6 +614,25 @@ void validate_case(const Case& c) {
 
   const auto& n = c.numerics;
   require(n.N >= 4 && n.N <= 2000, "numerics.N", ">= 4 and <= 2000", n.N);
+  {
+    // the particle spacing (as the solver sets it): the tank must be at least one kernel
+    // support (4 dr) long, or no particle has a full set of neighbours across it
+    const bool by_D = t.periodic || t.fill_height <= 0;
+    const double dr = (by_D ? t.D : t.fill_height) / n.N;
+    require(t.L >= 4 * dr * (1 - 1e-12), "tank.L",
+            ">= 4 dr, one kernel support (dr = " +
+                std::string(by_D ? "tank.D" : "tank.fill_height") + " / numerics.N = " +
+                num(dr) + " m)",
+            t.L);
+  }
+  if (!t.periodic && t.fill_height > 0) {
+    // the menisci (a triangle of liquid at each side wall) must stay below the roof; wider
+    // than half the tank they meet and raise the whole surface, which is a valid start
+    require(t.fill_height + t.meniscus_height < t.D, "tank.meniscus_height",
+            "< tank.D - tank.fill_height (" + num(t.D - t.fill_height) +
+                "): the menisci would reach the roof",
+            t.meniscus_height);
+  }
   require(n.support_over_dr == 4, "numerics.support_over_dr",
           "4 (Wendland C2 with h = 2 dr is the only kernel implemented)", n.support_over_dr);
   require(n.C_S >= 0, "numerics.C_S", ">= 0", n.C_S);
@@ -698,13 +763,28 @@ Case load_case(const std::string& name_or_path) {
   if (!in) throw InputError(path + ": cannot read the case file");
 
   json j;
+  std::string duplicate;  // the first key given twice in one object, as its key path
   try {
-    j = json::parse(text.str());
+    j = json::parse(text.str(), duplicate_key_finder(duplicate));
   } catch (const json::exception& e) {  // parse_error, or out_of_range for 1e999
     throw InputError(path + ": malformed JSON: " + parse_message(e.what()));
   }
+  if (!duplicate.empty()) {
+    throw InputError(path + ": " + duplicate +
+                     ": given twice in one object (JSON keys must be unique; which one "
+                     "applies would depend on the reader)");
+  }
   Case c = case_from_json(j, path);
   if (!j.is_object() || !j.contains("name")) c.name = fs::path(path).stem().string();
+  // a recorded motion named by a relative path is the case file's neighbour: resolved against
+  // the case file's folder, so that the case runs from any working directory
+  if (const auto* m = j.is_object() && j.contains("motion") && j["motion"].is_object()
+                          ? &j["motion"]
+                          : nullptr;
+      m && m->contains("file") && !c.motion.file.empty() &&
+      fs::path(c.motion.file).is_relative()) {
+    c.motion.file = (fs::path(path).parent_path() / c.motion.file).lexically_normal().string();
+  }
   return c;
 }
 

@@ -29,13 +29,16 @@ std::vector<CaseKeySpec> make_specs() {
   const std::string periodic = "taylor-green";
   return {
       // tank
-      {"tank.L", "m", gt(0), any, "", {}, "", "tank width (x)"},
+      {"tank.L", "m", any, any,
+       ">= 4 dr, one kernel support (dr = H / N; D / N in the periodic box)", {}, "",
+       "tank width (x)"},
       {"tank.D", "m", any, any, "> tank.fill_height", {}, "", "tank height (y)"},
       {"tank.W", "m", gt(0), any, "", {}, "",
        "tank depth out of the plane; 3D quantities are the 2D ones (per metre) times W"},
       {"tank.fill_height", "m", ge(0), any, "< tank.D; = tank.D in a periodic box", {}, "",
        "liquid depth H; 0 is a dry tank"},
-      {"tank.meniscus_height", "m", ge(0), any, "", {}, "",
+      {"tank.meniscus_height", "m", ge(0), any,
+       "< tank.D - tank.fill_height", {}, "",
        "height of the liquid triangle added at each vertical wall; 0 is a flat surface"},
       {"tank.meniscus_angle_deg", "deg", gt(0), lt(90), "", {}, "",
        "angle of that triangle with the wall"},
@@ -141,7 +144,9 @@ std::vector<CaseKeySpec> make_specs() {
        "frequency of the damped cosine, and the f0 of T = 1/f0 for every law"},
       {"motion.sigma", "1/s", ge(0), any, "", {}, "", "decay rate of the damped cosine"},
       {"motion.file", "", any, any, "non-empty when motion.law is \"file\"", {}, "",
-       "CSV with a header and columns t,y (v,a optional); law = file"},
+       "CSV with a header and columns t,y (v,a optional); law = file. A relative path in a "
+       "case file is relative to the case file's folder; given with --set, to the working "
+       "directory"},
       {"motion.m_s", "kg", gt(0), any, "for the coupled law", {}, coupled,
        "coupled: mass of the tank and its carriage (paper eq. 10)"},
       {"motion.K", "N/m", gt(0), any, "for the coupled law", {}, coupled,

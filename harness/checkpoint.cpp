@@ -66,6 +66,9 @@ CheckpointMatch read_checkpoint(const std::string& path, const Case& c, std::uin
                                 std::vector<RunSegment>& segments, std::string* why) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) return CheckpointMatch::Absent;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    throw InputError(path + ": not a regular file (the run's checkpoint goes there); remove it");
+  }
   // read in one piece of the file's size (no second copy: the state is held once more by
   // load_state until it replaces the particles)
   std::ifstream in(path, std::ios::binary | std::ios::ate);

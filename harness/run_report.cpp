@@ -264,6 +264,7 @@ json run_json(const Case& c, std::uint64_t seed, const Simulation& sim, const Ru
   j["peak_rss_bytes"] = static_cast<std::int64_t>(rss);
   j["bytes_per_particle"] = ratio_or_null(rss, particles);
   j["dE"] = sim.dE();
+  j["dE_rule"] = sim.dE_rule();
   j["T"] = sim.period();
   j["M"] = sim.liquid_mass();
   j["status"] = status_name(r.status);
@@ -274,10 +275,13 @@ json run_json(const Case& c, std::uint64_t seed, const Simulation& sim, const Ru
     j["fail_time"] = r.fail_time;
   }
   const bool balance_failed = r.status == RunStatus::BalanceFailed;
+  // a run that stopped before its first check (diverged at step 1) has no verdict
+  const bool checked = r.checked_steps > 0;
   j["balance"] = {{"checked_steps", r.checked_steps},
-                  {"max_abs_residual_over_dE", r.max_abs_residual_over_dE},
+                  {"max_abs_residual_over_dE",
+                   checked ? json(r.max_abs_residual_over_dE) : json(nullptr)},
                   {"tolerance", r.tolerance},
-                  {"passed", !balance_failed},
+                  {"passed", checked || balance_failed ? json(!balance_failed) : json(nullptr)},
                   {"fail_step", balance_failed ? json(r.fail_step) : json(nullptr)},
                   {"fail_time", balance_failed ? json(r.fail_time) : json(nullptr)}};
   j["final"] = final_json(r.series);

@@ -41,8 +41,24 @@ F_y is filtered here with a 4th-order Butterworth low-pass at fc = 7.7 f0 (the p
 (bilinear transform with pre-warping, zero-phase forward-backward pass). Series on an
 uneven time grid are resampled to uniform spacing first.
 
-Exit codes: 0 done; 2 bad input (no DIR, a DIR without report JSON, malformed JSON);
-3 matplotlib or numpy cannot be imported by this interpreter.
+Input checks, on every DIR before anything is written (so that bad input leaves an existing
+report.html and its figures as they were): each JSON carries its schema, "slosh-study.run/1",
+"slosh-study.ensemble/1" or "slosh-study.convergence/1" (a minor version 1.k is read as 1), and
+every key this script knows has its type where present (numbers finite, or null where
+slosh-study writes null for NaN). A run.json has a series whose columns all have the length of
+t (of t_over_T without t), or instead the "series_removed" marker of studies/validation/run
+--collect (a run dir's page then skips the time-series figures, with a note; an ensemble has
+the histories). An ensemble.json has N, reps, seeds and members (reps of each), the t_over_T
+grid, the mean and std (lists on that grid, or null) of E_diss_over_dE, F_y, y_tank and
+W_ext_dyn, and final.E_diss_over_dE; its members' run.json are checked too. A convergence.json
+has levels, one per entry of its N list, each with N, final_E_diss_over_dE and a path to an
+existing ensemble.json of that N (checked with its members), observed_order, richardson.value
+and gci.
+A failed check exits 2 with one line naming the file and the key, e.g.
+  make_report.py: DIR/run.json: series.E_K: 3 values, t has 41
+
+Exit codes: 0 done; 2 bad input (no DIR, a DIR without report JSON, malformed JSON, a failed
+input check); 3 matplotlib or numpy cannot be imported by this interpreter.
 Run with /usr/bin/python3 (Debian's python3-matplotlib, python3-numpy). MPLCONFIGDIR is
 pointed at a temporary folder when unset, so nothing is written to the home directory.
 """
@@ -153,7 +169,17 @@ def butterworth_lowpass(x, fs_hz, fc_hz, order=4, zero_phase=True):
 # Reading the reports
 # --------------------------------------------------------------------------------------
 
+_LOADED = {}  # abspath -> parsed JSON: validate_dir() reads each file once, the report reuses it
+
+
 def load_json(path):
+    key = os.path.abspath(path)
+    if key not in _LOADED:
+        _LOADED[key] = _read_json(path)
+    return _LOADED[key]
+
+
+def _read_json(path):
     try:
         with open(path, "r", encoding="utf-8") as f:
             return json.load(f)
@@ -212,6 +238,16 @@ class Run:
     def series(self, key):
         return arr(get(self.data, "series", key))
 
+    @property
+    def removed(self):
+        """The "series_removed" marker of a run.json whose series was left out, else None."""
+        m = self.data.get("series_removed")
+        return m if get(self.data, "series") is None and isinstance(m, str) else None
+
+    def lacks(self, what):
+        """Why a figure of this run is not drawn: `what`, or that the series was removed."""
+        return "the series of run.json was removed (see the notes)" if self.removed else what
+
     def t_over_T(self):
         t = self.series("t_over_T")
         if t is None:
@@ -233,13 +269,7 @@ class Ensemble:
         self.data = data if isinstance(data, dict) else {}
         self.dir = os.path.dirname(path)
         self.members = []
-        paths = get(self.data, "members")
-        if isinstance(paths, list) and paths:
-            cand = [os.path.join(self.dir, p) for p in paths if isinstance(p, str)]
-        else:
-            cand = sorted(glob.glob(os.path.join(self.dir, "members", "*", "run.json")))
-        for p in cand:
-            f = p if p.endswith(".json") else os.path.join(p, "run.json")
+        for f in member_files(self.dir, get(self.data, "members")):
             if not os.path.isfile(f):
                 notes.append("member report %s is missing" % os.path.relpath(f, report_dir))
                 continue
@@ -292,6 +322,275 @@ def case_of(*objs):
 def case_f0(case):
     f0 = num(get(case, "motion", "f"))
     return f0 if f0 and f0 > 0 and math.isfinite(f0) else DEFAULT_F0
+
+
+# --------------------------------------------------------------------------------------
+# Validating the input: every report JSON of a DIR is checked before anything is written
+# --------------------------------------------------------------------------------------
+#
+# The rules are those of the docstring ("Input checks"); the schemas and types are those
+# slosh-study writes (harness/run_report.cpp, ensemble.cpp, convergence_study.cpp: a NaN or
+# infinite number is written as null). A key a check does not require may be absent or null.
+
+SCHEMA_FAMILIES = {"run.json": "slosh-study.run", "ensemble.json": "slosh-study.ensemble",
+                   "convergence.json": "slosh-study.convergence"}
+SCHEMA_MAJORS = (1,)  # the major versions slosh-study has written; "1.k" is read as 1
+STAT_KEYS = ("E_diss_over_dE", "F_y", "y_tank", "W_ext_dyn")  # ensemble.json histories
+
+
+def _what(v):
+    """How a JSON value is named in a message."""
+    if v is None:
+        return "null"
+    if isinstance(v, bool):
+        return "a boolean"
+    if isinstance(v, (int, float)):
+        return repr(v) if not math.isfinite(v) else "a number"
+    if isinstance(v, str):
+        return "a string"
+    if isinstance(v, list):
+        return "a list"
+    return "an object"
+
+
+def _is_num(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _is_int(v):
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+# name -> (test, what is expected)
+TYPES = {
+    "num": (_is_num, "a finite number"),
+    "num?": (lambda v: v is None or _is_num(v), "a finite number or null"),
+    "int": (_is_int, "an integer"),
+    "int?": (lambda v: v is None or _is_int(v), "an integer or null"),
+    "str": (lambda v: isinstance(v, str), "a string"),
+    "bool": (lambda v: isinstance(v, bool), "true or false"),
+    "bool?": (lambda v: v is None or isinstance(v, bool), "true, false or null"),
+    "obj": (lambda v: isinstance(v, dict), "an object"),
+    "list": (lambda v: isinstance(v, list), "a list"),
+}
+
+
+class Checker:
+    """Checks of one JSON file; messages name the file and the key."""
+
+    def __init__(self, path):
+        self.path = path
+
+    def fail(self, key, what):
+        raise InputFailure("%s: %s: %s" % (self.path, key, what))
+
+    def field(self, d, key, label, kind, required=False):
+        """d[key] checked against TYPES[kind]; None when absent (or null and not required)."""
+        full = label + key if label else key
+        if not isinstance(d, dict) or key not in d or (d[key] is None and not required):
+            if required:
+                self.fail(full, "missing (%s expected)" % TYPES[kind][1])
+            return None
+        v = d[key]
+        test, expected = TYPES[kind]
+        if not test(v):
+            self.fail(full, "%s, expected %s" % (_what(v), expected))
+        return v
+
+    def fields(self, d, label, spec, required=False):
+        for kind, keys in spec.items():
+            for k in keys.split():
+                self.field(d, k, label, kind, required)
+
+    def num_list(self, v, label, n=None, of="t", nulls=True):
+        """A list of finite numbers (and nulls where allowed), of length n when given."""
+        if not isinstance(v, list):
+            self.fail(label, "%s, expected a list of numbers" % _what(v))
+        for i, e in enumerate(v):
+            if not (_is_num(e) or (nulls and e is None)):
+                self.fail("%s[%d]" % (label, i), "%s, expected %s" % (
+                    _what(e), "a finite number or null" if nulls else "a finite number"))
+        if n is not None and len(v) != n:
+            self.fail(label, "%d values, %s has %d" % (len(v), of, n))
+        return v
+
+    def int_list(self, v, label):
+        if not isinstance(v, list):
+            self.fail(label, "%s, expected a list of integers" % _what(v))
+        for i, e in enumerate(v):
+            if not _is_int(e):
+                self.fail("%s[%d]" % (label, i), "%s, expected an integer" % _what(e))
+        return v
+
+    def schema(self, d, name):
+        family = SCHEMA_FAMILIES[name]
+        want = '"%s/%d"' % (family, SCHEMA_MAJORS[-1])
+        if "schema" not in d:
+            self.fail("schema", "missing, expected %s" % want)
+        s = d["schema"]
+        if not isinstance(s, str):
+            self.fail("schema", "%s, expected %s" % (_what(s), want))
+        fam, _, ver = s.partition("/")
+        major = ver.split(".")[0]
+        if fam != family or not major.isdigit() or not all(p.isdigit() for p in ver.split(".")):
+            self.fail("schema", "%s, expected %s" % (json.dumps(s), want))
+        if int(major) not in SCHEMA_MAJORS:
+            self.fail("schema", "%s: major version %s is not one this script reads (%s)" % (
+                json.dumps(s), major, ", ".join("%s/%d" % (family, m) for m in SCHEMA_MAJORS)))
+
+
+def _top_object(path):
+    d = load_json(path)
+    if not isinstance(d, dict):
+        raise InputFailure("%s: a JSON object is expected at the top level" % path)
+    return d
+
+
+def _check_order(c, d, key, required):
+    o = c.field(d, key, "", "obj", required)
+    if o is not None:
+        c.field(o, "p", key + ".", "num?", True)
+        c.fields(o, key + ".", {"str": "status method"}, True)
+        c.fields(o, key + ".", {"str": "reason quantity",
+                                "num?": "r21 r32 eps21 eps32 e_a21 e_ext21"})
+        if o.get("N_used") is not None:
+            c.num_list(o["N_used"], key + ".N_used", nulls=False)
+
+
+def validate_run(path):
+    """A run.json (a run dir's or an ensemble member's)."""
+    c, d = Checker(path), _top_object(path)
+    c.schema(d, "run.json")
+    c.fields(d, "", {"int": "N seed particles steps threads exit_code peak_rss_bytes",
+                     "int?": "fail_step",
+                     "num?": "dr h t_reached wall_seconds particle_steps_per_second "
+                             "acoustic_throughput bytes_per_particle dE T M fail_time",
+                     "str": "version status message error case_hash series_removed",
+                     "obj": "case balance final time_step", "list": "segments"})
+    bal = d.get("balance")
+    c.fields(bal, "balance.", {"int": "checked_steps", "int?": "fail_step",
+                               "num?": "max_abs_residual_over_dE tolerance fail_time",
+                               "bool?": "passed"})  # null: no step was checked
+    c.fields(d.get("final"), "final.", {
+        "num?": "t_over_T E_diss_over_dE share_E_V share_E_V_turb share_E_N"})
+    s = d.get("series")
+    if s is None:
+        if isinstance(d.get("series_removed"), str):
+            return  # thinned by studies/validation/run --collect: the histories are elsewhere
+        c.fail("series", "missing (and no \"series_removed\" marker says why)")
+    if not isinstance(s, dict):
+        c.fail("series", "%s, expected an object of equal-length columns" % _what(s))
+    ref = "t" if s.get("t") is not None else "t_over_T" if s.get("t_over_T") is not None else None
+    if ref is None:
+        c.fail("series", "has neither t nor t_over_T")
+    n = len(c.num_list(s[ref], "series." + ref))
+    for k, v in s.items():
+        if v is not None and k != ref:
+            c.num_list(v, "series." + k, n, ref)
+
+
+def member_files(ens_dir, members):
+    """The run.json paths of an ensemble's members (listed, else members/*/run.json)."""
+    if isinstance(members, list) and members:
+        cand = [os.path.join(ens_dir, p) for p in members if isinstance(p, str)]
+    else:
+        cand = sorted(glob.glob(os.path.join(ens_dir, "members", "*", "run.json")))
+    return [p if p.endswith(".json") else os.path.join(p, "run.json") for p in cand]
+
+
+def validate_ensemble(path):
+    """An ensemble.json and the members it lists that exist (a missing one is noted on the
+    page: slosh-study lists a member whose run.json it could not read)."""
+    c, d = Checker(path), _top_object(path)
+    c.schema(d, "ensemble.json")
+    c.fields(d, "", {"int": "N reps", "list": "seeds members t_over_T", "obj": "final"}, True)
+    c.fields(d, "", {"int": "members_in_statistics threads mpi_ranks exit_code",
+                     "int?": "particles",
+                     "num?": "dE T max_abs_residual_over_dE wall_seconds members_wall_seconds",
+                     "str": "version status", "obj": "case F_y_filtered",
+                     "list": "notes member_status excluded_members F_y_filtered_mean"})
+    reps = d["reps"]
+    c.int_list(d["seeds"], "seeds")
+    for i, m in enumerate(d["members"]):
+        if not isinstance(m, str):
+            c.fail("members[%d]" % i, "%s, expected a path" % _what(m))
+    for key in ("seeds", "members"):
+        if len(d[key]) != reps:
+            c.fail(key, "%d entries, reps is %d" % (len(d[key]), reps))
+    n = len(c.num_list(d["t_over_T"], "t_over_T", nulls=False))
+    for key in STAT_KEYS:
+        st = c.field(d, key, "", "obj", True)
+        for part in ("mean", "std"):
+            if part not in st:
+                c.fail("%s.%s" % (key, part), "missing (a list on the t_over_T grid, or null)")
+            if st[part] is not None:
+                c.num_list(st[part], "%s.%s" % (key, part), n, "t_over_T")
+    ff = d.get("F_y_filtered")
+    if ff is not None:
+        for part in ("mean", "std"):
+            if ff.get(part) is not None:
+                c.num_list(ff[part], "F_y_filtered." + part, n, "t_over_T")
+        c.fields(ff, "F_y_filtered.", {"num?": "fc_hz fs_hz", "int": "order", "bool": "zero_phase"})
+    if d.get("F_y_filtered_mean") is not None:
+        c.num_list(d["F_y_filtered_mean"], "F_y_filtered_mean", n, "t_over_T")
+    fin = c.field(d["final"], "E_diss_over_dE", "final.", "obj", True)
+    for part in ("mean", "std"):
+        c.field(fin, part, "final.E_diss_over_dE.", "num?", True)
+    for f in member_files(os.path.dirname(path), d["members"]):
+        if os.path.isfile(f):
+            validate_run(f)
+    return d
+
+
+def validate_convergence(path):
+    """A convergence.json, its levels' ensemble.json and their members."""
+    c, d = Checker(path), _top_object(path)
+    c.schema(d, "convergence.json")
+    levels = c.field(d, "levels", "", "list", True)
+    if not levels:
+        c.fail("levels", "empty, one level per N expected")
+    Ns = c.int_list(c.field(d, "N", "", "list", True), "N")
+    c.fields(d, "", {"int": "reps threads mpi_ranks exit_code", "list": "seeds",
+                     "num?": "wall_seconds members_wall_seconds", "str": "version status",
+                     "obj": "case"})
+    if d.get("seeds") is not None:
+        c.int_list(d["seeds"], "seeds")
+    _check_order(c, d, "observed_order", True)
+    _check_order(c, d, "observed_order_history", False)
+    c.field(c.field(d, "richardson", "", "obj", True), "value", "richardson.", "num?", True)
+    gci = c.field(d, "gci", "", "obj", True)
+    c.fields(gci, "gci.", {"num?": "fine safety_factor"}, True)
+    c.field(gci, "coarse", "gci.", "num?")
+    out_dir = os.path.dirname(path)
+    found = []
+    for i, lv in enumerate(levels):
+        label = "levels[%d]." % i
+        if not isinstance(lv, dict):
+            c.fail(label[:-1], "%s, expected an object" % _what(lv))
+        N = c.field(lv, "N", label, "int", True)
+        rel = c.field(lv, "path", label, "str", True)
+        fin = c.field(lv, "final_E_diss_over_dE", label, "obj", True)
+        c.fields(fin, label + "final_E_diss_over_dE.", {"num?": "mean std"}, True)
+        c.fields(lv, label, {"int?": "members_in_statistics particles", "str": "status",
+                             "num?": "max_abs_residual_over_dE members_wall_seconds"})
+        p = os.path.join(out_dir, rel)
+        f = p if p.endswith(".json") else os.path.join(p, "ensemble.json")
+        if not os.path.isfile(f):
+            c.fail(label + "path", "%s does not exist" % os.path.relpath(f, out_dir))
+        e = validate_ensemble(f)
+        if e["N"] != N:
+            c.fail(label + "N", "%d, but %s has N %d" % (N, os.path.relpath(f, out_dir), e["N"]))
+        found.append(N)
+    if sorted(found) != sorted(Ns):
+        c.fail("levels", "N = %s, but the N list is %s" % (
+            ", ".join(map(str, found)), ", ".join(map(str, Ns))))
+
+
+def validate_dir(d):
+    """Checks every report JSON the page of DIR d would read; raises InputFailure."""
+    kind = detect_kind(d)
+    {"run": validate_run, "ensemble": validate_ensemble,
+     "convergence": validate_convergence}[kind](os.path.join(d, kind + ".json"))
 
 
 # --------------------------------------------------------------------------------------
@@ -454,6 +753,9 @@ class Study:
             raise InputFailure("%s: a JSON object is expected at the top level" % top_path)
         if kind == "run":
             self.run = Run(top_path, self.top, "run.json")
+            if self.run.removed:
+                notes.append("run.json has no time series (series_removed: %s): the figures "
+                             "drawn from it are skipped" % self.run.removed)
         elif kind == "ensemble":
             self.ensembles.append(Ensemble(top_path, self.top, "", out_dir, notes))
         else:
@@ -494,7 +796,7 @@ class Study:
             r, dE = self.run, self.run.dE
             t = r.t_over_T()
             if t is None:
-                raise Skip("run.json has no series.t_over_T")
+                raise Skip(r.lacks("run.json has no series.t_over_T"))
             if dE is None:
                 raise Skip("run.json has no dE")
             comps = {}
@@ -599,7 +901,7 @@ def force_curves(study):
         r = study.run
         t, F = r.t_over_T(), r.series("F_y")
         if t is None or F is None or len(t) != len(F):
-            raise Skip("run.json has no F_y series")
+            raise Skip(r.lacks("run.json has no F_y series"))
         sources = [(num(r.data.get("N")), t, F, r.series("F_y_filtered"))]
     else:
         sources = []
@@ -745,7 +1047,7 @@ def fig_work(study):
             Ed = r.series("E_diss") / dE
         if t is None or W is None or len(W) != len(t) or dE is None:
             plt.close(fig)
-            raise Skip("run.json lacks W_ext_dyn, t_over_T or dE")
+            raise Skip(r.lacks("run.json lacks W_ext_dyn, t_over_T or dE"))
         items = [(num(r.data.get("N")), t, W / dE, None, Ed)]
     else:
         items = []
@@ -789,7 +1091,7 @@ def fig_tank(study):
         t, y = study.run.t_over_T(), study.run.series("y_tank")
         if t is None or y is None or len(y) != len(t):
             plt.close(fig)
-            raise Skip("run.json has no y_tank series")
+            raise Skip(study.run.lacks("run.json has no y_tank series"))
         items = [(num(study.run.data.get("N")), t, y, None)]
     else:
         items = []
@@ -1354,15 +1656,20 @@ def main(argv):
             print("%s: %s: no report JSON (convergence.json, ensemble.json or run.json)" % (PROG, d),
                   file=sys.stderr)
             return 2
+    try:
+        for d in args:  # every DIR's input, before the first file is written
+            validate_dir(d)
+    except InputFailure as e:
+        print("%s: %s" % (PROG, e), file=sys.stderr)
+        return 2
 
     def body():
-        for d in args:
-            try:
-                path = write_report(d)
-            except InputFailure as e:
-                print("%s: %s" % (PROG, e), file=sys.stderr)
-                return 2
-            print(path)
+        try:
+            for d in args:
+                print(write_report(d))
+        except InputFailure as e:
+            print("%s: %s" % (PROG, e), file=sys.stderr)
+            return 2
         return 0
 
     return run_with_matplotlib(body, PROG)

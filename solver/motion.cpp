@@ -8,6 +8,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <new>
@@ -136,6 +137,10 @@ struct FileLaw::Impl {
 
 FileLaw::FileLaw(const std::string& path) : impl_(std::make_unique<Impl>()) {
   impl_->path = path;
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec)) {
+    throw InputError(path + ": the motion file is not a regular file");
+  }
   std::ifstream in(path);
   if (!in) throw InputError(path + ": cannot open the motion file");
 

@@ -68,8 +68,14 @@ Simulation::Simulation(const Case& c, std::uint64_t seed)
   const double H = c.tank.fill_height;
   dE_ = c.fluid.rho0 * c.tank.L * H * c.fluid.g * 2.0 * c.motion.A;
   const Energies e = particle_energies(p_, phys_.rho0, phys_.c0, phys_.g);
-  if (!(dE_ > 0.0)) dE_ = std::max(e.E_K, e.E_P);  // tank at rest, periodic box
-  if (!(dE_ > 0.0)) dE_ = 1.0;                      // dry tank: energies are the tank's
+  if (!(dE_ > 0.0)) {  // tank at rest, zero gravity, periodic box
+    dE_ = std::max(e.E_K, e.E_P);
+    dE_rule_ = "max(E_K, E_P) at t = 0";
+  }
+  if (!(dE_ > 0.0)) {  // dry tank: the energies are the tank's
+    dE_ = 1.0;
+    dE_rule_ = "1 J/m";
+  }
   E0_ = e.mechanical() + e.E_C;
   if (coupled_) Esys0_ = system_energy(e);
 }
@@ -268,10 +274,12 @@ void Simulation::reflect_at_walls() {
 void Simulation::check_state(long step) const {
   const bool periodic = phys_.domain.periodic;
   const double L = phys_.domain.L, D = phys_.domain.D;
+  const auto finite_values = [&](std::size_t i) {
+    return std::isfinite(p_.x[i]) && std::isfinite(p_.y[i]) && std::isfinite(p_.u[i]) &&
+           std::isfinite(p_.v[i]) && std::isfinite(p_.rho[i]);
+  };
   for (std::size_t i = 0; i < p_.size(); ++i) {
-    const bool finite = std::isfinite(p_.x[i]) && std::isfinite(p_.y[i]) &&
-                        std::isfinite(p_.u[i]) && std::isfinite(p_.v[i]) &&
-                        std::isfinite(p_.rho[i]) && p_.rho[i] > 0.0;
+    const bool finite = finite_values(i) && p_.rho[i] > 0.0;
     if (finite && (periodic || (p_.x[i] >= 0.0 && p_.x[i] <= L && p_.y[i] >= 0.0 &&
                                 p_.y[i] <= D)))
       continue;  // the stream below is built only for the particle that failed
@@ -279,7 +287,8 @@ void Simulation::check_state(long step) const {
     os.precision(6);
     if (!finite) {
       os << "diverged at step " << step << ", t = " << t_ << " s: particle " << p_.id[i]
-         << " has a non-finite state (x = " << p_.x[i] << ", y = " << p_.y[i]
+         << (finite_values(i) ? " has a non-positive density" : " has a non-finite state")
+         << " (x = " << p_.x[i] << ", y = " << p_.y[i]
          << ", u = " << p_.u[i] << ", v = " << p_.v[i] << ", rho = " << p_.rho[i] << ")";
       throw DivergenceError(os.str());
     }

@@ -122,6 +122,10 @@ class Simulation {
   double time() const { return t_; }
   double period() const { return T_; }
   double dE() const { return dE_; }
+  /// How dE was set: "rho0 L H g 2A" (the paper's scale), "max(E_K, E_P) at t = 0" where that
+  /// is zero (a tank at rest, zero gravity, the periodic box), "1 J/m" where both are (a dry
+  /// tank): the normalisation of every _over_dE value.
+  const char* dE_rule() const { return dE_rule_; }
   double liquid_mass() const { return M_; }
   const EnergyIntegrals& integrals() const { return I_; }
   const Rhs& rhs() const { return *rhs_; }
@@ -261,6 +265,7 @@ class Simulation {
   std::unique_ptr<Rhs> rhs_;
   Particles p_;
   double t_ = 0, T_ = 1, dE_ = 1, M_ = 0;
+  const char* dE_rule_ = "rho0 L H g 2A";
   double tank_y_ = 0, tank_v_ = 0, tank_a_ = 0;  // coupled state (and last a)
   double E0_ = 0;                                  // [E_M + E_C](0)
   double Esys0_ = 0;                               // coupled: system energy at t = 0

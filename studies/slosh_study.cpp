@@ -66,13 +66,20 @@ long long parse_integer(const std::string& option, const std::string& s) {
   return v;
 }
 
-int parse_int_at_least(const std::string& option, const std::string& s, int min) {
+int parse_int_between(const std::string& option, const std::string& s, int min, int max) {
   const long long v = parse_integer(option, s);
-  if (v < min || v > std::numeric_limits<int>::max()) {
-    throw InputError(option + ": must be >= " + std::to_string(min) + ", got " + s);
-  }
+  if (v < min) throw InputError(option + ": must be >= " + std::to_string(min) + ", got " + s);
+  if (v > max) throw InputError(option + ": must be <= " + std::to_string(max) + ", got " + s);
   return static_cast<int>(v);
 }
+
+int parse_int_at_least(const std::string& option, const std::string& s, int min) {
+  return parse_int_between(option, s, min, std::numeric_limits<int>::max());
+}
+
+/// The most OpenMP threads --threads accepts: far above any core count this code is run on,
+/// and below the counts at which starting the threads alone fails (each takes a stack).
+constexpr int kMaxThreads = 1024;
 
 double parse_number(const std::string& option, const std::string& s) {
   char* end = nullptr;
@@ -100,7 +107,8 @@ std::uint64_t parse_seed(const std::string& s) {
   return v;
 }
 
-/// "25,50,100" -> {25, 50, 100}; every entry an integer >= 1.
+/// "25,50,100" -> {25, 50, 100}; every entry an integer >= 1, the list strictly increasing
+/// (as ensemble.N_list in a case file, which the reports carry).
 std::vector<int> parse_N_list(const std::string& s) {
   std::vector<int> out;
   std::size_t start = 0;
@@ -111,6 +119,11 @@ std::vector<int> parse_N_list(const std::string& s) {
       out.push_back(parse_int_at_least("--N", item, 1));
     } catch (const InputError& e) {
       throw InputError(std::string(e.what()) + " (in the list '" + s + "')");
+    }
+    if (out.size() > 1 && out.back() <= out[out.size() - 2]) {
+      throw InputError("--N " + s + ": must be strictly increasing (resolution " +
+                       std::to_string(out.back()) + " after " +
+                       std::to_string(out[out.size() - 2]) + ")");
     }
     if (comma == std::string::npos) break;
     start = comma + 1;
@@ -244,7 +257,7 @@ Resolved resolve(const SimOptions& o) {
   if (o.command == "run" && !o.reps.empty() && r.reps != 1) {
     throw InputError("--reps " + o.reps + ": a run is one simulation (use 'ensemble')");
   }
-  if (!o.threads.empty()) r.run.threads = parse_int_at_least("--threads", o.threads, 1);
+  if (!o.threads.empty()) r.run.threads = parse_int_between("--threads", o.threads, 1, kMaxThreads);
   if (!o.vtk_every.empty()) r.run.vtk_every_periods = parse_positive("--vtk-every", o.vtk_every);
   if (!o.checkpoint_every.empty()) {
     const double v = parse_number("--checkpoint-every", o.checkpoint_every);
@@ -591,6 +604,10 @@ int dispatch(int argc, char** argv) {
       ->type_name("KEY.PATH=VALUE")
       ->allow_extra_args(false);
 
+  for (CLI::App* sub : {run, ens, conv, report, cases, show}) {
+    sub->set_version_flag("--version", std::string("slosh-study ") + SLOSH_VERSION);
+  }
+
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;
     for (const char* c : kCommands) known = known || std::string(argv[1]) == c;
@@ -609,6 +626,19 @@ int dispatch(int argc, char** argv) {
     std::string where =
         app.get_subcommands().empty() ? "" : app.get_subcommands().front()->get_name() + ": ";
     throw InputError(where + e.what());
+  }
+  for (CLI::App* sub : {run, ens, conv, report, show}) {
+    if (!sub->parsed()) continue;
+    // an option given with an empty value ("--N ''") is an error, not the option left out
+    for (const CLI::Option* opt : sub->get_options()) {
+      if (opt->count() == 0 || opt->get_type_size_max() == 0) continue;  // absent, or a flag
+      for (const std::string& value : opt->results()) {
+        if (value.empty()) {
+          const std::string name = opt->get_name(false, true);
+          throw InputError(sub->get_name() + ": " + name + ": empty value");
+        }
+      }
+    }
   }
   for (CLI::App* sub : {run, ens, conv}) {
     if (sub->parsed()) sim.command = sub->get_name();
@@ -636,7 +666,8 @@ int main(int argc, char** argv) {
     if (mpi.rank == 0) std::cerr << "slosh-study: error: " << e.what() << std::endl;
     return 2;
   } catch (const slosh::InterruptedError& e) {
-    if (mpi.rank == 0) std::cerr << "\nslosh-study: " << e.what() << std::endl;
+    // a new line ends the progress line, which is drawn only on a terminal
+    if (mpi.rank == 0) std::cerr << (::isatty(2) ? "\n" : "") << "slosh-study: " << e.what() << std::endl;
     return 128 + e.signal;
   } catch (const std::exception& e) {  // not expected; still one line and a defined code
     if (mpi.rank == 0) std::cerr << "slosh-study: error: internal: " << e.what() << std::endl;

@@ -112,6 +112,7 @@ TEST_F(CliTest, BadInputExitsTwoWithAMessageAndLeavesReportsAlone) {
   {
     std::ofstream(tmp_ / "malformed.json") << "{\"tank\": {\"L\": 0.1,}";
     std::ofstream(tmp_ / "unknown_key.json") << "{\"tank\": {\"LL\": 0.1}}";
+    std::ofstream(tmp_ / "duplicate_key.json") << "{\"fluid\": {\"rho0\": 1000, \"rho0\": 500}}";
   }
   // An earlier report in the output directory must survive every failing invocation.
   fs::create_directories(tmp_ / "out");
@@ -149,6 +150,17 @@ TEST_F(CliTest, BadInputExitsTwoWithAMessageAndLeavesReportsAlone) {
       {"run hydrostatic --checkpoint-every -1" + out, "--checkpoint-every"},
       {"ensemble hydrostatic --checkpoint-every 1x" + out, "--checkpoint-every"},
       {"run" + out, "CASE"},
+      {"run duplicate_key.json" + out, "fluid.rho0"},
+      {"run hydrostatic --threads 100000" + out, "--threads"},
+      {"ensemble hydrostatic --reps 100000000000" + out, "<= 2147483647"},
+      {"convergence hydrostatic --N ''" + out, "--N"},
+      {"convergence hydrostatic --N 12,10,8" + out, "strictly increasing"},
+      {"run hydrostatic --out ''", "--out"},
+      {"run '' --out out", "CASE"},
+      // geometry that no particle set fits: refused before anything runs
+      {"run water-forced --set tank.meniscus_height=0.1" + out, "tank.meniscus_height"},
+      {"run water-forced --set tank.L=1e-6 --set tank.meniscus_height=0" + out, "tank.L"},
+      {"run water-forced --set tank.L=1e-6" + out, "tank.L"},
       {"show no-such-case", "no-such-case"},
       {"", "command"},
   };
@@ -193,6 +205,12 @@ TEST_F(CliTest, VersionAndHelp) {
   const Result v = run("--version");
   EXPECT_EQ(v.code, 0);
   EXPECT_NE(v.out.find(SLOSH_VERSION), std::string::npos) << v.out;
+  for (const char* cmd : {"run", "ensemble", "convergence", "report", "cases", "show"}) {
+    SCOPED_TRACE(cmd);
+    const Result h = run(std::string(cmd) + " --version");
+    EXPECT_EQ(h.code, 0) << h.err;
+    EXPECT_NE(h.out.find(SLOSH_VERSION), std::string::npos) << h.out;
+  }
   for (const char* cmd : {"", "run", "ensemble", "convergence", "report", "cases", "show"}) {
     SCOPED_TRACE(cmd);
     const Result h = run(std::string(cmd) + " --help");
@@ -351,7 +369,38 @@ TEST_F(CliTest, FailedRunStillWritesItsReport) {
   EXPECT_EQ(k["status"], "diverged");
   EXPECT_EQ(k["fail_step"], k["steps"]);
   EXPECT_GE(k["fail_step"].get<long>(), 2);  // so step 1 wrote a checkpoint to be removed
-  EXPECT_TRUE(k["balance"]["passed"].get<bool>());
+  EXPECT_TRUE(k["balance"]["passed"].get<bool>());  // it held over the steps before
+
+  // A run that fails in its first step has checked nothing: no verdict on the balance.
+  const Result e = run("run water-forced --N 8 --periods 0.05 --threads 1 --quiet "
+                       "--set motion.A=1e6 --out e");
+  EXPECT_EQ(e.code, 4) << e.err;
+  EXPECT_NE(e.err.find("step 1,"), std::string::npos) << e.err;
+  const json m = read_json(tmp_ / "e" / "run.json");
+  EXPECT_EQ(m["balance"]["checked_steps"], 0);
+  EXPECT_TRUE(m["balance"]["passed"].is_null()) << m["balance"].dump();
+  EXPECT_TRUE(m["balance"]["max_abs_residual_over_dE"].is_null()) << m["balance"].dump();
+}
+
+TEST_F(CliTest, RelativeMotionFileIsTheCaseFilesNeighbour) {
+  fs::create_directories(tmp_ / "cases");
+  std::ofstream(tmp_ / "cases" / "recorded.json")
+      << R"({"base": "water-forced", "motion": {"law": "file", "file": "m.csv"}})";
+  const Result r = run("show cases/recorded.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(json::parse(r.out)["motion"]["file"], "cases/m.csv");
+  // an absolute path stays as it is; --set takes the working directory's view
+  const Result a = run("show cases/recorded.json --set motion.file=/data/m.csv");
+  ASSERT_EQ(a.code, 0) << a.err;
+  EXPECT_EQ(json::parse(a.out)["motion"]["file"], "/data/m.csv");
+  const Result w = run("show cases/recorded.json --set motion.file=here.csv");
+  ASSERT_EQ(w.code, 0) << w.err;
+  EXPECT_EQ(json::parse(w.out)["motion"]["file"], "here.csv");
+  // a folder in its place is named as such
+  fs::create_directories(tmp_ / "cases" / "m.csv");
+  const Result d = run("run cases/recorded.json --N 8 --periods 0.05 --out o");
+  EXPECT_EQ(d.code, 2);
+  EXPECT_NE(d.err.find("not a regular file"), std::string::npos) << d.err;
 }
 
 // ---- checkpoints -------------------------------------------------------------------------------
@@ -400,6 +449,14 @@ TEST_F(CliTest, DamagedCheckpointIsAnInputError) {
   EXPECT_NE(r.err.find("checkpoint.bin"), std::string::npos) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   EXPECT_FALSE(fs::exists(tmp_ / "d" / "run.json"));
+
+  // a folder where the checkpoint goes
+  fs::create_directories(tmp_ / "f" / "checkpoint.bin");
+  const Result f = run(kTinyRun + " --out f");
+  EXPECT_EQ(f.code, 2);
+  EXPECT_NE(f.err.find("checkpoint.bin: not a regular file"), std::string::npos) << f.err;
+  EXPECT_EQ(std::count(f.err.begin(), f.err.end(), '\n'), 1) << f.err;
+  EXPECT_FALSE(fs::exists(tmp_ / "f" / "run.json"));
   EXPECT_EQ(slurp(tmp_ / "d" / "checkpoint.bin"), "SLOSHCK\nnot really");  // left alone
 }
 
@@ -415,7 +472,8 @@ TEST_F(CliTest, SignalStopsTheRunWithACheckpointAndItContinues) {
   ASSERT_EQ(s.code, 128 + 15) << s.err;
   EXPECT_NE(s.err.find("checkpoint"), std::string::npos) << s.err;
   EXPECT_NE(s.err.find("rerun the same command"), std::string::npos) << s.err;
-  EXPECT_EQ(std::count(s.err.begin(), s.err.end(), '\n'), 2) << s.err;  // blank line + message
+  // one line: the new line that ends a progress line comes only on a terminal
+  EXPECT_EQ(std::count(s.err.begin(), s.err.end(), '\n'), 1) << s.err;
   EXPECT_TRUE(fs::exists(tmp_ / "s" / "checkpoint.bin"));
   EXPECT_FALSE(fs::exists(tmp_ / "s" / "run.json"));
   const Result c = run(args + " --periods 0.2 --threads 2 --out s");

@@ -477,6 +477,27 @@ class BadInput(unittest.TestCase):
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
 
+    def test_out_must_be_a_folder(self):
+        """--out naming a file, or empty: exit 2 with one line, even with --dry-run (which
+        writes nothing), and the file is left as it was."""
+        tmp = tempfile.mkdtemp(prefix="slosh_test_validation_out_", dir=scratch_root())
+        try:
+            path = os.path.join(tmp, "a-file")
+            with open(path, "w") as f:
+                f.write("keep me\n")
+            for out in (path, ""):
+                with self.subTest(out=out):
+                    code, stdout, err = run_script("--dry-run", "--slosh-study", EXE,
+                                                   "--out", out)
+                    self.assertEqual(code, 2, "stdout %r stderr %r" % (stdout, err))
+                    lines = err.strip().splitlines()
+                    self.assertEqual(len(lines), 1, err)
+                    self.assertIn("--out", lines[0])
+            with open(path) as f:
+                self.assertEqual(f.read(), "keep me\n")
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+
     def test_figures_and_tables_refuse_a_folder_without_a_summary(self):
         """figures.py and tables.py: no argument, a folder without validation.json, a
         malformed one or another schema: exit 2, one line on stderr, nothing written."""
