@@ -42,6 +42,15 @@ file(GLOB SLOSH_HARNESS_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/harness/*.
 add_library(slosh_harness STATIC ${SLOSH_HARNESS_SOURCES})
 target_include_directories(slosh_harness PUBLIC ${CMAKE_SOURCE_DIR}/harness)
 target_link_libraries(slosh_harness PUBLIC slosh_solver nlohmann_json::nlohmann_json MPI::MPI_CXX)
+# the source commit of this build (run.json "build"), refreshed at every build
+add_custom_target(slosh_build_id
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR}
+          -DOUT=${CMAKE_BINARY_DIR}/generated/slosh_build_id.hpp
+          -P ${CMAKE_SOURCE_DIR}/cmake/build_id.cmake
+  BYPRODUCTS ${CMAKE_BINARY_DIR}/generated/slosh_build_id.hpp
+  COMMENT "slosh build id")
+add_dependencies(slosh_harness slosh_build_id)
+target_include_directories(slosh_harness PRIVATE ${CMAKE_BINARY_DIR}/generated)
 
 # studies/: the slosh-study command. It finds reports/make_report.py through
 # $SLOSH_REPORT_SCRIPT, beside its own tree, or at the paths recorded here (the source tree it

@@ -15,6 +15,7 @@
 #include "bytes.hpp"
 #include "case_io.hpp"
 #include "checkpoint.hpp"
+#include "slosh_build_id.hpp"
 #include "errors.hpp"
 #include "interrupt.hpp"
 #include "json_io.hpp"
@@ -230,6 +231,7 @@ json run_json(const Case& c, std::uint64_t seed, const Simulation& sim, const Ru
   json j;
   j["schema"] = kRunSchema;
   j["version"] = SLOSH_VERSION;
+  j["build"] = SLOSH_BUILD;
   j["case"] = case_to_json(c);
   j["case_hash"] = case_hash(c, seed);
   j["seed"] = seed;

@@ -225,6 +225,10 @@ TEST_F(CliTest, RunWritesCompleteReports) {
   const Result r = run(kTinyRun + " --out r");
   ASSERT_EQ(r.code, 0) << r.err;
   const json j = read_json(tmp_ / "r" / "run.json");
+  // the build: this source tree's commit (a git checkout), else "unknown"; never empty
+  ASSERT_TRUE(j.contains("build"));
+  EXPECT_FALSE(j["build"].get<std::string>().empty());
+  EXPECT_EQ(j["dE_rule"], "max(E_K, E_P) at t = 0");  // the resting tank: A = 0
   for (const char* key : {"schema",
                           "version",
                           "case",
