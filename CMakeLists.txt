@@ -58,6 +58,7 @@ target_include_directories(slosh_harness PRIVATE ${CMAKE_BINARY_DIR}/generated)
 include(GNUInstallDirs)
 add_executable(slosh-study ${CMAKE_SOURCE_DIR}/studies/slosh_study.cpp)
 target_link_libraries(slosh-study PRIVATE slosh_harness CLI11::CLI11)
+target_include_directories(slosh-study PRIVATE ${CMAKE_BINARY_DIR}/generated)  # --version
 target_compile_definitions(slosh-study PRIVATE
   SLOSH_SOURCE_REPORT_SCRIPT="${CMAKE_SOURCE_DIR}/reports/make_report.py"
   SLOSH_INSTALLED_REPORT_SCRIPT="${CMAKE_INSTALL_FULL_DATADIR}/slosh/reports/make_report.py")

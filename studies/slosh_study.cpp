@@ -35,6 +35,7 @@
 #include "motion.hpp"
 #include "mpi_dist.hpp"
 #include "run_report.hpp"
+#include "slosh_build_id.hpp"
 
 namespace {
 
@@ -560,7 +561,9 @@ std::string command_list() {
 
 int dispatch(int argc, char** argv) {
   CLI::App app{"slosh-study: delta-LES-SPH sloshing studies (INTERFACE.md)", "slosh-study"};
-  app.set_version_flag("--version", std::string("slosh-study ") + SLOSH_VERSION);
+  const std::string version =
+      std::string("slosh-study ") + SLOSH_VERSION + " (build " + SLOSH_BUILD + ")";
+  app.set_version_flag("--version", version);
   app.require_subcommand(0, 1);
 
   SimOptions sim;
@@ -605,7 +608,7 @@ int dispatch(int argc, char** argv) {
       ->allow_extra_args(false);
 
   for (CLI::App* sub : {run, ens, conv, report, cases, show}) {
-    sub->set_version_flag("--version", std::string("slosh-study ") + SLOSH_VERSION);
+    sub->set_version_flag("--version", version);
   }
 
   if (argc > 1 && argv[1][0] != '-') {
