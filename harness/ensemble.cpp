@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <set>
 #include <stdexcept>
 
 #include "butterworth.hpp"
@@ -228,6 +229,20 @@ int write_ensemble_report(const Case& c, int N, int reps, const std::string& dir
                       " Hz is not above 2 fc = " + std::to_string(2 * fc) +
                       " Hz (fc = 7.7 f0); lower time.output_interval");
     }
+  }
+  // Members of one version computed by different builds can differ in the last digits
+  // (docs/numerics.md, Reproducibility): say so when the statistics mix builds.
+  std::set<std::string> builds;
+  for (const Member& m : members) {
+    if (!m.in_statistics) continue;
+    const json b = m.run.value("build", json());
+    builds.insert(b.is_string() ? b.get<std::string>() : std::string("(not recorded)"));
+  }
+  if (builds.size() > 1) {
+    std::string list;
+    for (const std::string& b : builds) list += (list.empty() ? "" : ", ") + b;
+    notes.push_back("the members in the statistics come from " + std::to_string(builds.size()) +
+                    " builds (" + list + "): each is reproducible with its own build only");
   }
   j["notes"] = notes;
   write_json_atomic((fs::path(dir) / "ensemble.json").string(), j);

@@ -647,6 +647,23 @@ TEST_F(CliTest, EnsembleWritesStatisticsAndResumes) {
   const json e4 = read_json(tmp_ / "e" / "ensemble.json");
   for (const auto& m : e4["member_status"]) EXPECT_FALSE(m["reused"].get<bool>());
   EXPECT_NE(e4["seeds"], e1["seeds"]);
+
+  // A member of the same version from another build is reused, and the ensemble says that
+  // its statistics mix builds.
+  const auto mentions_builds = [](const json& e) {
+    for (const auto& note : e["notes"])
+      if (note.get<std::string>().find("builds") != std::string::npos) return true;
+    return false;
+  };
+  EXPECT_FALSE(mentions_builds(e4)) << e4["notes"].dump();
+  json m0 = read_json(tmp_ / "e" / "members" / "0" / "run.json");
+  m0["build"] = "another-build";
+  std::ofstream(tmp_ / "e" / "members" / "0" / "run.json") << m0.dump(1);
+  ASSERT_EQ(run(kTinyEnsemble + " --seed 5 --out e").code, 0);
+  const json e5 = read_json(tmp_ / "e" / "ensemble.json");
+  for (const auto& m : e5["member_status"]) EXPECT_TRUE(m["reused"].get<bool>());
+  EXPECT_TRUE(mentions_builds(e5)) << e5["notes"].dump();
+  EXPECT_EQ(statistics(e5), statistics(e4));
 }
 
 TEST_F(CliTest, EnsembleListsFailedMembers) {
