@@ -453,7 +453,6 @@ bool is_builtin(const std::string& name) {
 
 std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
 
-/// nlohmann's message without its "[json.exception.parse_error.101] " tag.
 /// A parser callback that records, in `found`, the key path of the first key that appears
 /// twice in one object ("fluid.rho0"; array elements as "[]"). nlohmann::json keeps the last
 /// value of a repeated key without a word, so a case file edited by hand could be misread.
@@ -498,6 +497,7 @@ json::parser_callback_t duplicate_key_finder(std::string& found) {
   };
 }
 
+/// nlohmann's message without its "[json.exception.parse_error.101] " tag.
 std::string parse_message(const std::string& what) {
   std::string s = first_line(what);
   if (!s.empty() && s[0] == '[') {
@@ -615,10 +615,10 @@ void validate_case(const Case& c) {
   const auto& n = c.numerics;
   require(n.N >= 4 && n.N <= 2000, "numerics.N", ">= 4 and <= 2000", n.N);
   {
-    // the particle spacing (as the solver sets it): the tank must be at least one kernel
-    // support (4 dr) long, or no particle has a full set of neighbours across it
+    // the tank must be at least one kernel support (4 dr) long, or no particle has a full set
+    // of neighbours across it
     const bool by_D = t.periodic || t.fill_height <= 0;
-    const double dr = (by_D ? t.D : t.fill_height) / n.N;
+    const double dr = particle_spacing(c);
     require(t.L >= 4 * dr * (1 - 1e-12), "tank.L",
             ">= 4 dr, one kernel support (dr = " +
                 std::string(by_D ? "tank.D" : "tank.fill_height") + " / numerics.N = " +
@@ -777,12 +777,9 @@ Case load_case(const std::string& name_or_path) {
   Case c = case_from_json(j, path);
   if (!j.is_object() || !j.contains("name")) c.name = fs::path(path).stem().string();
   // a recorded motion named by a relative path is the case file's neighbour: resolved against
-  // the case file's folder, so that the case runs from any working directory
-  if (const auto* m = j.is_object() && j.contains("motion") && j["motion"].is_object()
-                          ? &j["motion"]
-                          : nullptr;
-      m && m->contains("file") && !c.motion.file.empty() &&
-      fs::path(c.motion.file).is_relative()) {
+  // the case file's folder, so that the case runs from any working directory (the built-in
+  // bases name no file, so a file here is the case file's)
+  if (!c.motion.file.empty() && fs::path(c.motion.file).is_relative()) {
     c.motion.file = (fs::path(path).parent_path() / c.motion.file).lexically_normal().string();
   }
   return c;

@@ -498,6 +498,12 @@ def member_files(ens_dir, members):
     return [p if p.endswith(".json") else os.path.join(p, "run.json") for p in cand]
 
 
+def level_file(conv_dir, rel):
+    """The ensemble.json of a convergence level whose path is rel (a folder or the file)."""
+    p = os.path.join(conv_dir, rel)
+    return p if p.endswith(".json") else os.path.join(p, "ensemble.json")
+
+
 def validate_ensemble(path):
     """An ensemble.json and the members it lists that exist (a missing one is noted on the
     page: slosh-study lists a member whose run.json it could not read)."""
@@ -573,8 +579,7 @@ def validate_convergence(path):
         c.fields(fin, label + "final_E_diss_over_dE.", {"num?": "mean std"}, True)
         c.fields(lv, label, {"int?": "members_in_statistics particles", "str": "status",
                              "num?": "max_abs_residual_over_dE members_wall_seconds"})
-        p = os.path.join(out_dir, rel)
-        f = p if p.endswith(".json") else os.path.join(p, "ensemble.json")
+        f = level_file(out_dir, rel)
         if not os.path.isfile(f):
             c.fail(label + "path", "%s does not exist" % os.path.relpath(f, out_dir))
         e = validate_ensemble(f)
@@ -748,9 +753,7 @@ class Study:
         self.run = None
         self.conv = None
         top_path = os.path.join(out_dir, self.top_name)
-        self.top = load_json(top_path)
-        if not isinstance(self.top, dict):
-            raise InputFailure("%s: a JSON object is expected at the top level" % top_path)
+        self.top = _top_object(top_path)
         if kind == "run":
             self.run = Run(top_path, self.top, "run.json")
             if self.run.removed:
@@ -765,8 +768,7 @@ class Study:
                 if not isinstance(rel, str):
                     notes.append("a level without a path in convergence.json")
                     continue
-                p = os.path.join(out_dir, rel)
-                f = p if p.endswith(".json") else os.path.join(p, "ensemble.json")
+                f = level_file(out_dir, rel)
                 if not os.path.isfile(f):
                     notes.append("ensemble report %s is missing" % os.path.relpath(f, out_dir))
                     continue

@@ -134,4 +134,10 @@ struct Case {
   BalanceParams balance;
 };
 
+/// The particle spacing dr = H / N; D / N in the periodic box and in a dry tank.
+inline double particle_spacing(const Case& c) {
+  const double H = c.tank.fill_height;
+  return (c.tank.periodic || H <= 0.0) ? c.tank.D / c.numerics.N : H / c.numerics.N;
+}
+
 }  // namespace slosh

@@ -67,8 +67,7 @@ inline __attribute__((always_inline)) terms::Pair lane_pair(double xi, double yi
 Physics Physics::from_case(const Case& c) {
   Physics ph;
   ph.domain = {c.tank.L, c.tank.D, c.tank.periodic};
-  const double H = c.tank.fill_height;
-  ph.dr = (c.tank.periodic || H <= 0.0) ? c.tank.D / c.numerics.N : H / c.numerics.N;
+  ph.dr = particle_spacing(c);
   ph.l = c.numerics.support_over_dr * ph.dr;
   ph.h = 0.5 * ph.l;
   ph.rho0 = c.fluid.rho0;

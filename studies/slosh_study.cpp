@@ -21,7 +21,6 @@
 #include <limits>
 #include <map>
 #include <optional>
-#include <set>
 #include <string>
 #include <vector>
 
@@ -244,13 +243,8 @@ Resolved resolve(const SimOptions& o) {
   } else {
     r.N = {r.c.numerics.N};
   }
-  std::set<int> seen;
-  for (int N : r.N) {
-    check_N(r.c, N, std::to_string(N));
-    if (!seen.insert(N).second) {
-      throw InputError("--N " + o.N + ": resolution " + std::to_string(N) + " given twice");
-    }
-  }
+  // (a list has no resolution twice: --N lists and ensemble.N_list are strictly increasing)
+  for (int N : r.N) check_N(r.c, N, std::to_string(N));
   if (o.command == "run") r.c.numerics.N = r.N.front();
 
   r.reps = preset ? preset->reps : r.c.ensemble.reps;
@@ -670,7 +664,9 @@ int main(int argc, char** argv) {
     return 2;
   } catch (const slosh::InterruptedError& e) {
     // a new line ends the progress line, which is drawn only on a terminal
-    if (mpi.rank == 0) std::cerr << (::isatty(2) ? "\n" : "") << "slosh-study: " << e.what() << std::endl;
+    if (mpi.rank == 0) {
+      std::cerr << (::isatty(2) ? "\n" : "") << "slosh-study: " << e.what() << std::endl;
+    }
     return 128 + e.signal;
   } catch (const std::exception& e) {  // not expected; still one line and a defined code
     if (mpi.rank == 0) std::cerr << "slosh-study: error: internal: " << e.what() << std::endl;
