@@ -18,6 +18,11 @@
 //                    t = 0 as the iterations run
 //   StepArk4/N       the same with numerics.integrator = ark4 on the smoothed model (six
 //                    stages, five implicit solves, the step-size control)
+//   StepFrom/rk4, StepFrom/ark4   only with SLOSH_BENCH_FROM=DIR: Step and StepArk4 from the
+//                    state of a checkpoint, DIR/checkpoint.bin of the run whose DIR/run.json
+//                    names its case and seed (e.g. a validation member's last state, t/T = 5,
+//                    amid the roof impacts, where Step/N starts from the calm release); the
+//                    case's own numerics with only the integrator set, at the case's N
 //
 // items/s is particles per second: particle-evaluations (Rhs, Ghosts, Neighbours) or
 // particle-steps (Step). Counters: threads (omp_get_max_threads, set it with OMP_NUM_THREADS),
@@ -26,13 +31,20 @@
 //
 //   build/bench                                   # everything
 //   OMP_NUM_THREADS=1 build/bench --benchmark_filter='Rhs/100'
+//   SLOSH_BENCH_FROM=runs/water-forced-N50 build/bench --benchmark_filter='Step'
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 
+#include "bytes.hpp"
 #include "case_io.hpp"
+#include "checkpoint.hpp"
 #include "ghosts.hpp"
 #include "neighbours.hpp"
 #include "rhs.hpp"
@@ -159,6 +171,49 @@ void BM_Step(benchmark::State& state, bool imex) {
   state.counters["sim_time"] = sim.time();
 }
 
+// A run's checkpointed state (DIR/run.json: case and seed; DIR/checkpoint.bin), continued with
+// the integrator `integrator` instead of the case's (the state does not depend on it).
+std::unique_ptr<Simulation> from_checkpoint(const std::string& dir, Integrator integrator) {
+  std::ifstream in(dir + "/run.json");
+  if (!in) throw std::runtime_error(dir + "/run.json: cannot read it");
+  const nlohmann::json run = nlohmann::json::parse(in);
+  Case c = case_from_json(run.at("case"), dir + "/run.json");
+  const auto seed = run.at("seed").get<std::uint64_t>();
+  c.time.periods = 1e6;  // not a continuation key: the checkpoint is never past the end
+  Simulation saved(c, seed);
+  RunCursor cursor;
+  std::vector<RunSegment> segments;
+  std::string why;
+  if (read_checkpoint(dir + "/checkpoint.bin", c, seed, saved, cursor, segments, &why) !=
+      CheckpointMatch::Resumed)
+    throw std::runtime_error(dir + "/checkpoint.bin: not this run's checkpoint" +
+                             (why.empty() ? std::string() : " (" + why + ")"));
+  ByteWriter w;
+  saved.save_state(w);
+  c.numerics.integrator = integrator;
+  auto sim = std::make_unique<Simulation>(c, seed);
+  ByteReader r(w.bytes());
+  sim->load_state(r);
+  sim->evaluate_fields();
+  return sim;
+}
+
+void BM_StepFrom(benchmark::State& state, const std::string& dir, Integrator integrator) {
+  std::unique_ptr<Simulation> sim = from_checkpoint(dir, integrator);
+  const double t0 = sim->time();
+  for (auto _ : state) {
+    const double dt = sim->step();
+    benchmark::DoNotOptimize(dt);
+  }
+  const double nf = static_cast<double>(sim->particles().size());
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(nf));
+  state.counters["threads"] = omp_get_max_threads();
+  state.counters["particles"] = nf;
+  state.counters["ghosts"] = static_cast<double>(sim->rhs().ghost_count());
+  state.counters["t_over_T_from"] = t0 / sim->period();
+  state.counters["t_over_T_to"] = sim->time() / sim->period();
+}
+
 // One operator product of the IMEX schemes' implicit stages (Rhs::apply_delta, the density
 // diffusion with its pair coefficients frozen by prepare_delta) on the initial state: an `ark4`
 // step makes about 50 of them.
@@ -194,4 +249,24 @@ BENCHMARK_CAPTURE(BM_Step, ark4, true)->Name("StepArk4")->Apply(resolutions)->Mi
 
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 2;
+  if (const char* dir = std::getenv("SLOSH_BENCH_FROM"); dir && *dir) {
+    try {
+      from_checkpoint(dir, Integrator::RK4);  // a bad folder fails here, before any timing
+    } catch (const std::exception& e) {
+      std::cerr << "bench: SLOSH_BENCH_FROM: " << e.what() << "\n";
+      return 2;
+    }
+    for (const auto& [name, integrator] :
+         {std::pair{"StepFrom/rk4", Integrator::RK4}, std::pair{"StepFrom/ark4", Integrator::ARK4}})
+      benchmark::RegisterBenchmark(name, BM_StepFrom, std::string(dir), integrator)
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime()
+          ->MinTime(2.0);
+  }
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -663,10 +663,8 @@ int main(int argc, char** argv) {
     if (mpi.rank == 0) std::cerr << "slosh-study: error: " << e.what() << std::endl;
     return 2;
   } catch (const slosh::InterruptedError& e) {
-    // a new line ends the progress line, which is drawn only on a terminal
-    if (mpi.rank == 0) {
-      std::cerr << (::isatty(2) ? "\n" : "") << "slosh-study: " << e.what() << std::endl;
-    }
+    // the progress line, where one was drawn, has been ended by its destructor
+    if (mpi.rank == 0) std::cerr << "slosh-study: " << e.what() << std::endl;
     return 128 + e.signal;
   } catch (const std::exception& e) {  // not expected; still one line and a defined code
     if (mpi.rank == 0) std::cerr << "slosh-study: error: internal: " << e.what() << std::endl;

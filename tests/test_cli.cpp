@@ -490,6 +490,40 @@ TEST_F(CliTest, SignalStopsTheRunWithACheckpointAndItContinues) {
   EXPECT_GT(b["segments"][0]["steps_to"].get<long>(), 0);
 }
 
+TEST_F(CliTest, SignalMessageOnATerminalFollowsTheProgressLineWithoutABlankLine) {
+  // On a terminal (a pseudo-terminal from util-linux's `script`) the progress line is ended by
+  // one new line and the message follows at once; with --quiet no line precedes the message.
+  if (std::system("command -v script >/dev/null 2>&1") != 0) GTEST_SKIP() << "no script(1)";
+  {
+    std::ofstream inner(tmp_ / "inner.sh");
+    inner << "'" << kExe << "' run water-forced --N 16 --threads 1 --periods 3 "
+          << "--checkpoint-every 0.2 $Q --out \"$OUT\" & p=$!\n"
+          << "for i in $(seq 1200); do [ -f \"$OUT/checkpoint.bin\" ] && break; sleep 0.05; done\n"
+          << "kill -TERM $p; wait $p; echo \"rc=$?\"\n";
+  }
+  for (const std::string quiet : {"--quiet", ""}) {
+    const std::string out = quiet.empty() ? "loud" : "quiet";
+    const Result r = shell("cd '" + tmp_.string() + "' && Q='" + quiet + "' OUT=" + out +
+                           " script -qec 'sh inner.sh' " + out + ".txt >stdout.txt 2>stderr.txt");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const std::string ts = slurp(tmp_ / (out + ".txt"));
+    EXPECT_NE(ts.find("rc=143"), std::string::npos) << ts;
+    const std::size_t msg = ts.find("slosh-study: run stopped by signal 15");
+    ASSERT_NE(msg, std::string::npos) << ts;
+    // the terminal's text before the message, after script's header line
+    const std::size_t header_end = ts.find('\n');
+    ASSERT_LT(header_end, msg) << ts;
+    const std::string before = ts.substr(header_end + 1, msg - header_end - 1);
+    if (quiet.empty()) {
+      ASSERT_FALSE(before.empty()) << ts;
+      EXPECT_EQ(before.find("\r\n"), before.size() - 2) << "one new line, at the end: " << ts;
+      EXPECT_NE(before.find("t/T = "), std::string::npos) << ts;
+    } else {
+      EXPECT_EQ(before, "") << ts;
+    }
+  }
+}
+
 TEST_F(CliTest, HangupStopsTheRunWithACheckpointUnlessIgnoredAtStart) {
   // A closed terminal (SIGHUP) checkpoints like SIGTERM: exit 129 and a checkpoint. The tests
   // themselves may run with SIGHUP ignored (under nohup), which the run would inherit: the
