@@ -7,7 +7,6 @@ fixtures instead of simulating, so no test runs a simulation.
 
     /usr/bin/python3 tests/test_nightly.py [TestClass[.test_method] ...]
 """
-import json
 import os
 import re
 import shutil
@@ -16,34 +15,16 @@ import sys
 import tempfile
 import unittest
 
-SOURCE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from testlib import FIXTURES, SOURCE, read_json, scratch_root, write_json
+
 NIGHTLY = os.path.join(SOURCE, "reports", "nightly")
-FIXTURES = os.path.join(SOURCE, "reports", "fixtures")
 CONV, ENS = "water-forced-convergence", "water-coupled-ensemble"
-
-
-def scratch_root():
-    """SLOSH_TEST_TMP (ctest sets it inside the build folder), else the system temp dir."""
-    d = os.environ.get("SLOSH_TEST_TMP")
-    if d:
-        os.makedirs(d, exist_ok=True)
-    return d or None
 
 
 def run_nightly(*args, env=None):
     r = subprocess.run([sys.executable, "-B", NIGHTLY] + list(args), capture_output=True,
                        text=True, env=env, timeout=120)
     return r.returncode, r.stdout, r.stderr
-
-
-def read_json(path):
-    with open(path, encoding="utf-8") as f:
-        return json.load(f)
-
-
-def write_json(path, obj):
-    with open(path, "w", encoding="utf-8") as f:
-        json.dump(obj, f, indent=1)
 
 
 def make_night(path):

@@ -9,7 +9,6 @@ and leave the folder as it was (a report.html written before included); valid in
 
     /usr/bin/python3 -B tests/test_report_input.py [TestClass[.test_method] ...]
 """
-import json
 import os
 import shutil
 import subprocess
@@ -17,29 +16,11 @@ import sys
 import tempfile
 import unittest
 
-SOURCE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from testlib import FIXTURES, SOURCE, read_json, scratch_root, write_json
+
 SCRIPT = os.path.join(SOURCE, "reports", "make_report.py")
-FIXTURES = os.path.join(SOURCE, "reports", "fixtures")
 THINNED = os.path.join(SOURCE, "reports", "validation", "water-forced", "N12")
 OLD_PAGE = "<!DOCTYPE html>\n<p>the report made before</p>\n"
-
-
-def scratch_root():
-    """SLOSH_TEST_TMP (ctest sets it inside the build folder), else the system temp dir."""
-    d = os.environ.get("SLOSH_TEST_TMP")
-    if d:
-        os.makedirs(d, exist_ok=True)
-    return d or None
-
-
-def read_json(path):
-    with open(path, encoding="utf-8") as f:
-        return json.load(f)
-
-
-def write_json(path, obj):
-    with open(path, "w", encoding="utf-8") as f:
-        json.dump(obj, f, indent=1)
 
 
 def snapshot(folder):

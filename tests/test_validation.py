@@ -19,7 +19,8 @@ import sys
 import tempfile
 import unittest
 
-SOURCE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from testlib import SOURCE, read_json, scratch_root
+
 SCRIPT = os.path.join(SOURCE, "studies", "validation", "run")
 EXE = os.environ.get("SLOSH_STUDY_EXE", os.path.join(SOURCE, "build", "slosh-study"))
 TINY = ["--N", "8,10", "--coupled-N", "10", "--reps", "2", "--periods", "0.1", "--threads", "1"]
@@ -32,23 +33,11 @@ FIGURES = ["finding1-water-shares.png", "finding2-oil-shares.png",
            "finding5-work.png", "finding6-coupled-tank.png"]
 
 
-def scratch_root():
-    d = os.environ.get("SLOSH_TEST_TMP")
-    if d:
-        os.makedirs(d, exist_ok=True)
-    return d or None
-
-
 def run_script(*args, timeout=240):
     env = dict(os.environ, OMP_NUM_THREADS="1")
     r = subprocess.run([sys.executable, "-B", SCRIPT] + list(args), capture_output=True,
                        text=True, env=env, timeout=timeout)
     return r.returncode, r.stdout, r.stderr
-
-
-def read_json(path):
-    with open(path, encoding="utf-8") as f:
-        return json.load(f)
 
 
 def member_runs(out):
