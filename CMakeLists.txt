@@ -119,10 +119,10 @@ endforeach()
 # ---- reports/make_report.py input checks (Python test, /usr/bin/python3) -------------------
 # tests/test_report_input.py: bad report JSON (schema, missing or mistyped keys, series or
 # histories off their time grid, missing levels) exits 2 with one line naming the file and the
-# key and leaves the folder as it was; valid input (reports/fixtures, the thinned members of
-# reports/validation) still gives a page. Copies of committed reports, no simulation; ~15 s.
+# key and leaves the folder as it was (a folder that cannot be written: one line too); valid
+# input (reports/fixtures, the thinned members of reports/validation) still gives a page. Copies of committed reports, no simulation; ~15 s.
 # Scratch files in build/test-tmp.
-foreach(group Valid BadRun BadEnsemble BadConvergence)
+foreach(group Valid BadRun BadEnsemble BadConvergence Unwritable)
   add_test(NAME report_input.${group}
            COMMAND /usr/bin/python3 -B ${CMAKE_SOURCE_DIR}/tests/test_report_input.py ${group})
   set_tests_properties(report_input.${group} PROPERTIES LABELS report_input TIMEOUT 120

@@ -456,6 +456,11 @@ std::string first_line(const std::string& s) { return s.substr(0, s.find('\n'));
 /// A parser callback that records, in `found`, the key path of the first key that appears
 /// twice in one object ("fluid.rho0"; array elements as "[]"). nlohmann::json keeps the last
 /// value of a repeated key without a word, so a case file edited by hand could be misread.
+/// A case file nests two levels (groups, their keys) and a list in one of them; a file nested
+/// deeper than this is refused while it is read (nlohmann::json would hold every level).
+constexpr int kMaxCaseDepth = 16;
+struct TooDeep {};
+
 json::parser_callback_t duplicate_key_finder(std::string& found) {
   struct Level {
     std::vector<std::string> keys;  // the keys seen in this object (objects are small)
@@ -464,7 +469,8 @@ json::parser_callback_t duplicate_key_finder(std::string& found) {
   };
   auto levels = std::make_shared<std::vector<Level>>();
   auto pending = std::make_shared<std::string>();  // the key whose value is parsed next
-  return [levels, pending, &found](int, json::parse_event_t event, json& parsed) {
+  return [levels, pending, &found](int depth, json::parse_event_t event, json& parsed) {
+    if (depth > kMaxCaseDepth) throw TooDeep{};
     const auto child_name = [&] {
       if (levels->empty()) return std::string();
       const Level& up = levels->back();
@@ -583,6 +589,17 @@ void apply_set(Case& c, const std::string& assignment) {
 
 void validate_case(const Case& c) {
   if (c.name.empty()) throw InputError("name: must be non-empty, got \"\"");
+  // the name labels the reports and names the default output folder out/COMMAND-NAME
+  for (const char ch : c.name) {
+    if (ch == '/' || ch == '\\' || static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f) {
+      throw InputError("name: no '/', '\\' or control characters (it names the default output "
+                       "folder out/COMMAND-NAME), got \"" + c.name + "\"");
+    }
+  }
+  if (c.name.size() > 200) {
+    throw InputError("name: at most 200 characters (it names the default output folder), got " +
+                     std::to_string(c.name.size()));
+  }
   visit_fields(c, [](const char* g, const char* k, const auto& field) {
     if constexpr (std::is_same_v<std::remove_cvref_t<decltype(field)>, double>) {
       require(std::isfinite(field), std::string(g) + "." + k, "finite", field);
@@ -768,6 +785,9 @@ Case load_case(const std::string& name_or_path) {
     j = json::parse(text.str(), duplicate_key_finder(duplicate));
   } catch (const json::exception& e) {  // parse_error, or out_of_range for 1e999
     throw InputError(path + ": malformed JSON: " + parse_message(e.what()));
+  } catch (const TooDeep&) {
+    throw InputError(path + ": nested deeper than " + std::to_string(kMaxCaseDepth) +
+                     " levels (a case file is an object of groups of keys)");
   }
   if (!duplicate.empty()) {
     throw InputError(path + ": " + duplicate +

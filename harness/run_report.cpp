@@ -337,6 +337,31 @@ std::string case_hash(const Case& c, std::uint64_t seed) {
   return buf;
 }
 
+namespace {
+/// A report's series spans the run (t/T from 0 to time.periods, increasing, every column of
+/// numbers as long as it) and its final E_diss/dE is a number: what the ensemble statistics
+/// read. A report edited or cut by hand fails this and its run is made again.
+bool series_spans_run(const json& j, double periods) {
+  const json* s = j.contains("series") ? &j["series"] : nullptr;
+  if (!s || !s->is_object() || !s->contains("t_over_T")) return false;
+  const json& t = (*s)["t_over_T"];
+  if (!t.is_array() || t.size() < 2) return false;
+  double last = -1;
+  for (const json& x : t) {
+    if (!x.is_number() || x.get<double>() <= last) return false;
+    last = x.get<double>();
+  }
+  if (t.front().get<double>() > 1e-9 || last < periods * (1 - 1e-9)) return false;
+  for (const auto& [name, col] : s->items()) {
+    if (!col.is_array() || col.size() != t.size()) return false;
+    for (const json& x : col)
+      if (!x.is_number()) return false;
+  }
+  const json* f = j.contains("final") ? &j["final"] : nullptr;
+  return f && f->is_object() && f->contains("E_diss_over_dE") && (*f)["E_diss_over_dE"].is_number();
+}
+}  // namespace
+
 bool run_is_reusable(const std::string& dir, const Case& c, std::uint64_t seed) {
   const std::string path = (fs::path(dir) / "run.json").string();
   std::error_code ec;
@@ -346,7 +371,8 @@ bool run_is_reusable(const std::string& dir, const Case& c, std::uint64_t seed) 
     return j.is_object() && j.value("schema", "") == kRunSchema &&
            j.value("version", "") == SLOSH_VERSION && j.value("status", "") == "ok" &&
            j.value("case_hash", "") == case_hash(c, seed) && j.contains("seed") &&
-           j["seed"].is_number_unsigned() && j["seed"].get<std::uint64_t>() == seed;
+           j["seed"].is_number_unsigned() && j["seed"].get<std::uint64_t>() == seed &&
+           series_spans_run(j, c.time.periods);
   } catch (const std::exception&) {
     return false;  // unreadable or malformed: run it again
   }

@@ -71,6 +71,7 @@ import os
 import shutil
 import sys
 import tempfile
+import warnings
 
 PROG = "make_report.py"
 FIG_SIZE = (8.0, 4.5)  # inches
@@ -1658,6 +1659,10 @@ def main(argv):
             print("%s: %s: no report JSON (convergence.json, ensemble.json or run.json)" % (PROG, d),
                   file=sys.stderr)
             return 2
+        if not os.access(d, os.W_OK | os.X_OK):
+            print("%s: %s: not writable (report.html and the figures go there)" % (PROG, d),
+                  file=sys.stderr)
+            return 2
     try:
         for d in args:  # every DIR's input, before the first file is written
             validate_dir(d)
@@ -1667,10 +1672,16 @@ def main(argv):
 
     def body():
         try:
-            for d in args:
-                print(write_report(d))
+            with warnings.catch_warnings():
+                # the statistics of a study whose members all failed are empty: the page says so
+                warnings.filterwarnings("ignore", message="Mean of empty slice")
+                for d in args:
+                    print(write_report(d))
         except InputFailure as e:
             print("%s: %s" % (PROG, e), file=sys.stderr)
+            return 2
+        except OSError as e:  # e.g. the folder became read-only, or the disk is full
+            print("%s: cannot write the report: %s" % (PROG, e), file=sys.stderr)
             return 2
         return 0
 

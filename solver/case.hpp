@@ -1,6 +1,8 @@
 // Plain parameter structs of a case. Filled from JSON in harness/case_io.cpp (one place,
 // validated there); the solver only reads them. Units are SI; lengths in m.
 #pragma once
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -138,6 +140,24 @@ struct Case {
 inline double particle_spacing(const Case& c) {
   const double H = c.tank.fill_height;
   return (c.tank.periodic || H <= 0.0) ? c.tank.D / c.numerics.N : H / c.numerics.N;
+}
+
+/// The size of a case before it is built: the fluid particles (the lattice round(L/dr) x
+/// round(H/dr), the menisci left out) and the cells of the neighbour search over the tank and
+/// its ghost band (cells of side 2h (1 + skin) = 4.4 dr). In double, so that an absurd case
+/// gives a large number rather than an overflow.
+struct CaseSize {
+  double particles = 0;
+  double cells = 0;
+};
+inline CaseSize case_size(const Case& c) {
+  const double dr = particle_spacing(c);
+  const double height = c.tank.periodic ? c.tank.D : c.tank.fill_height;
+  CaseSize s;
+  s.particles = std::max(1.0, std::round(c.tank.L / dr)) * std::round(height / dr);
+  const double cell = 2.0 * c.numerics.support_over_dr * 0.5 * dr * (1.0 + c.numerics.neighbour_skin);
+  s.cells = ((c.tank.L + 2.0 * cell) / cell + 1.0) * ((c.tank.D + 2.0 * cell) / cell + 1.0);
+  return s;
 }
 
 }  // namespace slosh

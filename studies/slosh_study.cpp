@@ -7,6 +7,7 @@
 // numerics.N (run, ensemble) or ensemble.N_list (convergence) and ensemble.reps.
 #include <omp.h>
 #include <fcntl.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -177,6 +178,36 @@ struct Resolved {
 };
 
 /// The resolution N applied to the case, with the case's range checks named after --N.
+std::string fixed(double x, int digits = 4);
+
+/// About the peak memory of one run of c: the program, the particles at the peak RSS per
+/// particle measured at N = 200 (1014 B with RK4; the IMEX schemes add their Krylov vectors),
+/// and the cells of the neighbour search.
+double estimated_run_bytes(const slosh::Case& c) {
+  const slosh::CaseSize size = slosh::case_size(c);
+  const bool imex = c.numerics.integrator != slosh::Integrator::RK4;
+  const double per_particle = imex ? 1100.0 + 8.0 * (c.numerics.implicit_restart + 12) : 1100.0;
+  return 32e6 + size.particles * per_particle + size.cells * 8.0;
+}
+
+/// The memory this process may use: the physical memory, or less under ulimit -v / -d.
+double usable_bytes() {
+  double limit = static_cast<double>(::sysconf(_SC_PHYS_PAGES)) *
+                 static_cast<double>(::sysconf(_SC_PAGE_SIZE));
+  for (const int resource : {RLIMIT_AS, RLIMIT_DATA}) {
+    rlimit rl{};
+    if (::getrlimit(resource, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY)
+      limit = std::min(limit, static_cast<double>(rl.rlim_cur));
+  }
+  return limit;
+}
+
+std::string gib(double bytes) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g GiB", bytes / (1024.0 * 1024.0 * 1024.0));
+  return buf;
+}
+
 void check_N(const slosh::Case& c, int N, const std::string& given) {
   slosh::Case probe = c;
   probe.numerics.N = N;
@@ -184,6 +215,32 @@ void check_N(const slosh::Case& c, int N, const std::string& given) {
     slosh::validate_case(probe);
   } catch (const InputError& e) {
     throw InputError("--N " + given + ": " + e.what());
+  }
+  // Refused before anything is written, rather than failing part-way: a size past the 32-bit
+  // indices of the neighbour lists (a typo such as tank.L = 1e10), or more memory than this
+  // machine gives (the ranks of one machine run a member each at once).
+  const slosh::CaseSize size = slosh::case_size(probe);
+  const double kMaxCount = 1e9, kMaxCells = 1e8;  // cells: 0.8 GB of search arrays
+  const std::string at_N = " (numerics.N = " + std::to_string(N) + ", dr = " +
+                           fixed(slosh::particle_spacing(probe), 3) + " m)";
+  if (size.particles > kMaxCount) {
+    throw InputError("tank.L, tank.fill_height, numerics.N: the case would have about " +
+                     fixed(size.particles, 3) + " particles" + at_N + "; at most " +
+                     fixed(kMaxCount, 3));
+  }
+  if (size.cells > kMaxCells) {
+    throw InputError("tank.L, tank.D, numerics.N: the neighbour search would have about " +
+                     fixed(size.cells, 3) + " cells of side 4.4 dr" + at_N + "; at most " +
+                     fixed(kMaxCells, 3));
+  }
+  const double need = estimated_run_bytes(probe) * slosh::mpi_local_size();
+  const double have = usable_bytes();
+  if (need > have) {
+    throw InputError("--N " + given + ": about " + fixed(size.particles, 3) +
+                     " particles need about " + gib(need) +
+                     (slosh::mpi_local_size() > 1 ? " (all ranks of this machine)" : "") +
+                     ", more than the " + gib(have) +
+                     " this process may use (physical memory, ulimit -v / -d)");
   }
 }
 
@@ -252,7 +309,20 @@ Resolved resolve(const SimOptions& o) {
   if (o.command == "run" && !o.reps.empty() && r.reps != 1) {
     throw InputError("--reps " + o.reps + ": a run is one simulation (use 'ensemble')");
   }
-  if (!o.threads.empty()) r.run.threads = parse_int_between("--threads", o.threads, 1, kMaxThreads);
+  if (!o.threads.empty()) {
+    r.run.threads = parse_int_between("--threads", o.threads, 1, kMaxThreads);
+  } else if (const char* env = std::getenv("OMP_NUM_THREADS"); env && *env) {
+    // the OpenMP default then: held to --threads' limit (100 000 threads crash the runtime);
+    // a value OpenMP cannot read, it ignores with its own warning
+    const std::string s(env);
+    const std::string first = s.substr(0, s.find(','));  // a nested list: the outer count
+    char* end = nullptr;
+    const long n = std::strtol(first.c_str(), &end, 10);
+    if (end != first.c_str() && *end == '\0' && n > kMaxThreads) {
+      throw InputError("OMP_NUM_THREADS=" + s + ": at most " + std::to_string(kMaxThreads) +
+                       " threads, as --threads (give --threads or a smaller OMP_NUM_THREADS)");
+    }
+  }
   if (!o.vtk_every.empty()) r.run.vtk_every_periods = parse_positive("--vtk-every", o.vtk_every);
   if (!o.checkpoint_every.empty()) {
     const double v = parse_number("--checkpoint-every", o.checkpoint_every);
@@ -296,7 +366,7 @@ void complain(const std::string& line) {
   if (slosh::mpi_is_root()) std::cerr << "slosh-study: " << line << std::endl;
 }
 
-std::string fixed(double x, int digits = 4) {
+std::string fixed(double x, int digits) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*g", digits, x);
   return buf;

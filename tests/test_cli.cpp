@@ -113,6 +113,8 @@ TEST_F(CliTest, BadInputExitsTwoWithAMessageAndLeavesReportsAlone) {
     std::ofstream(tmp_ / "malformed.json") << "{\"tank\": {\"L\": 0.1,}";
     std::ofstream(tmp_ / "unknown_key.json") << "{\"tank\": {\"LL\": 0.1}}";
     std::ofstream(tmp_ / "duplicate_key.json") << "{\"fluid\": {\"rho0\": 1000, \"rho0\": 500}}";
+    // 100 000 levels: read in full, such a file once took all the memory
+    std::ofstream(tmp_ / "deep.json") << std::string(100000, '[') << std::string(100000, ']');
   }
   // An earlier report in the output directory must survive every failing invocation.
   fs::create_directories(tmp_ / "out");
@@ -161,6 +163,13 @@ TEST_F(CliTest, BadInputExitsTwoWithAMessageAndLeavesReportsAlone) {
       {"run water-forced --set tank.meniscus_height=0.1" + out, "tank.meniscus_height"},
       {"run water-forced --set tank.L=1e-6 --set tank.meniscus_height=0" + out, "tank.L"},
       {"run water-forced --set tank.L=1e-6" + out, "tank.L"},
+      // sizes past the neighbour lists' indices, or a search grid of absurd size
+      {"run water-forced --N 8 --set tank.L=1e10" + out, "tank.L"},
+      {"run water-forced --N 8 --set tank.L=1e308" + out, "tank.L"},
+      {"run water-forced --N 8 --set tank.D=1e6" + out, "tank.D"},
+      // the name makes the default output folder out/COMMAND-NAME
+      {"run water-forced --set name=../../escape", "name"},
+      {"run deep.json" + out, "nested deeper"},
       {"show no-such-case", "no-such-case"},
       {"", "command"},
   };
@@ -176,6 +185,36 @@ TEST_F(CliTest, BadInputExitsTwoWithAMessageAndLeavesReportsAlone) {
   // Nothing but the earlier report was written.
   EXPECT_EQ(std::distance(fs::directory_iterator(tmp_ / "out"), fs::directory_iterator()), 1);
   EXPECT_FALSE(fs::exists(tmp_ / "out" / "series.csv"));
+}
+
+TEST_F(CliTest, LimitsOfTheMachineAreRefusedUpFront) {
+  // More memory than the process may have, and more threads than --threads allows given
+  // through OMP_NUM_THREADS: exit 2 and one line before anything is written (an earlier report
+  // survives; a run of N = 2000 would otherwise fail part-way after removing it).
+  fs::create_directories(tmp_ / "out");
+  const std::string previous = "{\"schema\": \"slosh-study.run/1\", \"status\": \"ok\"}\n";
+  std::ofstream(tmp_ / "out" / "run.json") << previous;
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"ulimit -v 1000000; ", "--N 2000"},
+      {"OMP_NUM_THREADS=100000 ", "OMP_NUM_THREADS"},
+      {"OMP_NUM_THREADS=2000,2 ", "OMP_NUM_THREADS"},
+  };
+  for (const auto& [prefix, mention] : cases) {
+    SCOPED_TRACE(prefix);
+    const Result r = run("run water-forced --N 2000 --periods 0.01 --set time.output_interval=0.01 "
+                         "--quiet --out out", prefix);
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_EQ(r.err.rfind("slosh-study: error: ", 0), 0u) << r.err;
+    EXPECT_NE(r.err.find(mention), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_EQ(slurp(tmp_ / "out" / "run.json"), previous);
+  }
+  EXPECT_EQ(std::distance(fs::directory_iterator(tmp_ / "out"), fs::directory_iterator()), 1);
+  // a usable OMP_NUM_THREADS is the default thread count
+  const Result ok = run("run hydrostatic --N 8 --periods 0.02 --set time.output_interval=0.01 "
+                        "--quiet --out ok", "OMP_NUM_THREADS=1 ");
+  ASSERT_EQ(ok.code, 0) << ok.err;
+  EXPECT_EQ(read_json(tmp_ / "ok" / "run.json")["threads"], 1);
 }
 
 // ---- informational commands -------------------------------------------------------------------
@@ -675,6 +714,20 @@ TEST_F(CliTest, EnsembleWritesStatisticsAndResumes) {
   EXPECT_TRUE(e3["member_status"][0]["reused"].get<bool>());
   EXPECT_FALSE(e3["member_status"][1]["reused"].get<bool>());
   EXPECT_EQ(statistics(e3), statistics(e1));
+
+  // A member whose run.json is whole but whose series was cut short (edited by hand) runs
+  // again instead of being reused and failing the statistics.
+  {
+    json m1 = read_json(tmp_ / "e" / "members" / "1" / "run.json");
+    for (auto& [name, col] : m1["series"].items()) col.erase(col.begin() + 3, col.end());
+    std::ofstream(tmp_ / "e" / "members" / "1" / "run.json") << m1.dump(1);
+  }
+  const Result cut = run(kTinyEnsemble + " --out e");
+  ASSERT_EQ(cut.code, 0) << cut.err;
+  const json e3b = read_json(tmp_ / "e" / "ensemble.json");
+  EXPECT_TRUE(e3b["member_status"][0]["reused"].get<bool>());
+  EXPECT_FALSE(e3b["member_status"][1]["reused"].get<bool>());
+  EXPECT_EQ(statistics(e3b), statistics(e1));
 
   // A different case (another seed) does not reuse anything.
   ASSERT_EQ(run(kTinyEnsemble + " --seed 5 --out e").code, 0);

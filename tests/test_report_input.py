@@ -189,6 +189,37 @@ class BadRun(ReportCase):
         self.assertRejected([good, self.d], self.json, "series.F_y", "120 values, t has 121")
 
 
+class Unwritable(ReportCase):
+    """A folder the report cannot be written into: one line, exit 2, no traceback."""
+
+    def setUp(self):
+        super().setUp()
+        self.d = self.folder(os.path.join(FIXTURES, "run"))
+
+    def run_one_line(self, *fragments):
+        rc, out, err = self.make_report(self.d)
+        self.assertEqual(rc, 2, "stdout: %s\nstderr: %s" % (out, err))
+        self.assertEqual(err.count("\n"), 1, "one line expected: %r" % err)
+        self.assertNotIn("Traceback", err)
+        for fragment in fragments:
+            self.assertIn(fragment, err)
+
+    @unittest.skipIf(os.geteuid() == 0, "root writes into a read-only folder")
+    def test_read_only_folder(self):
+        before = snapshot(self.d)
+        os.chmod(self.d, 0o555)
+        try:
+            self.run_one_line("not writable", self.d)
+        finally:
+            os.chmod(self.d, 0o755)
+        self.assertEqual(snapshot(self.d), before)
+
+    def test_page_path_taken_by_a_folder(self):
+        os.remove(os.path.join(self.d, "report.html"))
+        os.mkdir(os.path.join(self.d, "report.html"))
+        self.run_one_line("cannot write the report", "report.html")
+
+
 class BadEnsemble(ReportCase):
     def setUp(self):
         super().setUp()
