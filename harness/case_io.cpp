@@ -575,6 +575,15 @@ void apply_set(Case& c, const std::string& assignment) {
     throw InputError("--set " + assignment + ": empty key, expected key.path=value");
   }
   json value = json::parse(raw, nullptr, /*allow_exceptions=*/false);
+  if (value.is_discarded() && !is_string_field(key)) {
+    try {  // a number past double's range (1e400) is not a string to complain about
+      const json probe = json::parse(raw);
+      (void)probe;
+    } catch (const json::out_of_range&) {
+      throw InputError("--set " + assignment + ": " + key + ": number out of range of a double");
+    } catch (const json::exception&) {
+    }
+  }
   if (value.is_discarded() || (is_string_field(key) && !value.is_string())) value = raw;
 
   Case updated = c;  // c stays untouched when the assignment is rejected

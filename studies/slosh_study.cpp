@@ -86,8 +86,10 @@ double parse_number(const std::string& option, const std::string& s) {
   char* end = nullptr;
   errno = 0;
   const double v = std::strtod(s.c_str(), &end);
-  if (s.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(v)) {
-    throw InputError(option + ": expected a number, got '" + s + "'");
+  // decimal only, as in case files (strtod would also read hexadecimal such as 0x1p-4)
+  if (s.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(v) ||
+      s.find_first_of("xX") != std::string::npos) {
+    throw InputError(option + ": expected a decimal number, got '" + s + "'");
   }
   return v;
 }
@@ -165,7 +167,7 @@ void add_sim_options(CLI::App* app, SimOptions& o, bool list_N) {
                   "wall seconds between checkpoints OUT/checkpoint.bin (default 900; 0: none); "
                   "a run continues from a matching checkpoint")
       ->type_name("SECONDS");
-  app->add_flag("--quiet", o.quiet, "no progress line on stderr");
+  app->add_flag("--quiet", o.quiet, "no progress line on stderr, no summary on stdout (a failure still says why)");
 }
 
 /// Everything a simulating command needs, validated.

@@ -170,6 +170,8 @@ TEST_F(CliTest, BadInputExitsTwoWithAMessageAndLeavesReportsAlone) {
       // the name makes the default output folder out/COMMAND-NAME
       {"run water-forced --set name=../../escape", "name"},
       {"run deep.json" + out, "nested deeper"},
+      {"run hydrostatic --set fluid.g=1e400" + out, "out of range"},
+      {"run hydrostatic --periods 0x1p-4" + out, "--periods"},
       {"show no-such-case", "no-such-case"},
       {"", "command"},
   };
