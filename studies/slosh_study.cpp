@@ -332,6 +332,19 @@ Resolved resolve(const SimOptions& o) {
     r.run.checkpoint_every_seconds = v;
   }
   check_motion(r.c);
+  // the series is held in memory and written into run.json; snapshots are files
+  const double rows = r.c.time.periods / r.c.time.output_interval;
+  if (rows > 1e5) {
+    throw InputError("time.output_interval: " + fixed(r.c.time.output_interval) +
+                     " periods gives " + fixed(rows, 3) + " series rows over " +
+                     fixed(r.c.time.periods) + " periods; at most 1e+05 (the series goes into "
+                     "run.json): give a larger interval");
+  }
+  if (r.run.vtk_every_periods > 0 && r.c.time.periods / r.run.vtk_every_periods > 1e4) {
+    throw InputError("--vtk-every " + o.vtk_every + ": " +
+                     fixed(r.c.time.periods / r.run.vtk_every_periods, 3) +
+                     " snapshots; at most 1e+04 (a file each): give a larger interval");
+  }
   r.run.quiet = o.quiet || !slosh::mpi_is_root();
   r.run.out_dir = o.out.empty() ? "out/" + o.command + "-" + r.c.name : o.out;
   return r;

@@ -172,6 +172,8 @@ TEST_F(CliTest, BadInputExitsTwoWithAMessageAndLeavesReportsAlone) {
       {"run deep.json" + out, "nested deeper"},
       {"run hydrostatic --set fluid.g=1e400" + out, "out of range"},
       {"run hydrostatic --periods 0x1p-4" + out, "--periods"},
+      {"run hydrostatic --periods 1 --set time.output_interval=1e-9" + out, "time.output_interval"},
+      {"run hydrostatic --periods 1 --vtk-every 1e-7" + out, "--vtk-every"},
       {"show no-such-case", "no-such-case"},
       {"", "command"},
   };
