@@ -433,6 +433,31 @@ int run_case(const Case& c, std::uint64_t seed, const RunOptions& opt, json* sum
     }
     control.resume = &cursor;
   }
+  if (!resumed) {
+    // A case whose first step is absurdly short (a key far from its physical range) would run
+    // for years: refused as bad input, before OUT is touched. The bound is the largest step
+    // the control could take; the flow's later steps are shorter still.
+    int limit = 0;
+    const double dt = sim.step_bound(&limit);
+    const double t_end = c.time.periods * sim.period();
+    const double steps = (t_end - sim.time()) / dt;
+    constexpr double kMaxSteps = 1e9;
+    if (!(steps <= kMaxSteps)) {
+      const std::string name = Simulation::step_limit_name(limit);
+      const char* keys = name == "acoustic"            ? "fluid.c0, numerics.cfl"
+                         : name == "viscous"           ? "fluid.mu, fluid.rho0, numerics.visc_factor"
+                         : name == "density_diffusion" ? "numerics.C_delta, numerics.delta_factor"
+                         : name == "body_force"        ? "fluid.g, motion.A, motion.f, numerics.force_factor"
+                         : name == "dt_fixed"          ? "numerics.dt_fixed"
+                                                       : "the case";
+      char buf[256];
+      std::snprintf(buf, sizeof buf,
+                    "the first time step is at most %.3g s (%s limit): %.3g s take at least "
+                    "%.3g steps, more than %.0e",
+                    dt, name.c_str(), t_end, steps, kMaxSteps);
+      throw InputError(std::string(keys) + ": " + buf);
+    }
+  }
   // From here on OUT holds no run.json until this run's: an earlier report there (a
   // shorter run being extended, another run) must not pass for this run while it is going.
   {

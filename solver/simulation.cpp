@@ -803,6 +803,14 @@ void Simulation::evaluate_fields() {
 
 void Simulation::refresh_fields() { stage_at_current_state(); }
 
+double Simulation::step_bound(int* limit) {
+  if (case_.numerics.dt_fixed > 0.0) {
+    if (limit) *limit = kFixed;
+    return case_.numerics.dt_fixed;
+  }
+  return adaptive_dt(stage_at_current_state(), limit);
+}
+
 std::vector<std::string> Simulation::series_names() const {
   std::vector<std::string> n = {"t",       "t_over_T", "E_K",    "E_P",     "E_C",
                                 "E_V",     "E_V_turb", "E_delta", "E_shift", "E_tic",

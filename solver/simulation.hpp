@@ -160,6 +160,10 @@ class Simulation {
   /// Refreshes the derived fields (pressure, lambda, ...) at the current state and makes
   /// last_force() (and a coupled tank's acceleration) those of the current state.
   void evaluate_fields();
+  /// The largest time step the next step could take from the current state (numerics.dt_fixed,
+  /// or the adaptive control's explicit limits, which an IMEX scheme's error control only
+  /// shortens), and in *limit which limit sets it (step_limit_name). Evaluates the fields.
+  double step_bound(int* limit);
   /// Refreshes the derived fields at the current state for output (VTK snapshots), leaving
   /// everything the series and the next step read untouched: after a step the fields
   /// otherwise belong to its last RK stage, evaluated at the predicted state.

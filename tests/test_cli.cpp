@@ -172,6 +172,9 @@ TEST_F(CliTest, BadInputExitsTwoWithAMessageAndLeavesReportsAlone) {
       {"run deep.json" + out, "nested deeper"},
       {"run hydrostatic --set fluid.g=1e400" + out, "out of range"},
       {"run hydrostatic --periods 0x1p-4" + out, "--periods"},
+      // keys far from their physical range: a first step of 1e-303 s
+      {"run water-forced --N 8 --periods 0.05 --set fluid.mu=1e300" + out, "fluid.mu"},
+      {"run water-forced --N 8 --periods 0.05 --set numerics.cfl=1e-300" + out, "numerics.cfl"},
       {"run hydrostatic --periods 1 --set time.output_interval=1e-9" + out, "time.output_interval"},
       {"run hydrostatic --periods 1 --vtk-every 1e-7" + out, "--vtk-every"},
       {"show no-such-case", "no-such-case"},
