@@ -468,7 +468,8 @@ TEST(ApplySet, WrongType) {
   expect_input_error([&] { apply_set(c, "ensemble.N_list=50"); },
                      {"--set ensemble.N_list", "array"});
   expect_input_error([&] { apply_set(c, "fluid.wall=slip"); }, {"--set fluid.wall", "slip"});
-  expect_input_error([&] { apply_set(c, "tank.L=1e999"); }, {"--set tank.L", "expected number"});
+  expect_input_error([&] { apply_set(c, "tank.L=1e999"); },
+                     {"--set tank.L", "number out of range of a double"});
 }
 
 TEST(ApplySet, OutOfRangeIsValidatedAndLeavesCaseUnchanged) {
