@@ -452,8 +452,8 @@ int run_case(const Case& c, std::uint64_t seed, const RunOptions& opt, json* sum
                                                        : "the case";
       char buf[256];
       std::snprintf(buf, sizeof buf,
-                    "the first time step is at most %.3g s (%s limit): %.3g s (time.periods / motion.f) take at least "
-                    "%.3g steps, more than %.0e",
+                    "the first time step is at most %.3g s (%s limit): %.3g s (time.periods / "
+                    "motion.f) take at least %.3g steps, more than %.0e",
                     dt, name.c_str(), t_end, steps, kMaxSteps);
       throw InputError(std::string(keys) + ": " + buf);
     }
