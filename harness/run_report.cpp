@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -444,18 +445,20 @@ int run_case(const Case& c, std::uint64_t seed, const RunOptions& opt, json* sum
     constexpr double kMaxSteps = 1e9;
     if (!(steps <= kMaxSteps)) {
       const std::string name = Simulation::step_limit_name(limit);
-      const char* keys = name == "acoustic"            ? "fluid.c0, numerics.cfl"
-                         : name == "viscous"           ? "fluid.mu, fluid.rho0, numerics.visc_factor"
-                         : name == "density_diffusion" ? "numerics.C_delta, numerics.delta_factor"
-                         : name == "body_force"        ? "fluid.g, motion.A, motion.f, numerics.force_factor"
-                         : name == "dt_fixed"          ? "numerics.dt_fixed"
-                                                       : "the case";
+      const std::map<std::string, std::string> keys_of = {
+          {"acoustic", "fluid.c0, numerics.cfl"},
+          {"viscous", "fluid.mu, fluid.rho0, numerics.visc_factor"},
+          {"density_diffusion", "numerics.C_delta, numerics.delta_factor"},
+          {"body_force", "fluid.g, motion.A, motion.f, numerics.force_factor"},
+          {"dt_fixed", "numerics.dt_fixed"}};
+      const auto it = keys_of.find(name);
+      const std::string keys = it != keys_of.end() ? it->second : "the case";
       char buf[256];
       std::snprintf(buf, sizeof buf,
                     "the first time step is at most %.3g s (%s limit): %.3g s (time.periods / "
                     "motion.f) take at least %.3g steps, more than %.0e",
                     dt, name.c_str(), t_end, steps, kMaxSteps);
-      throw InputError(std::string(keys) + ": " + buf);
+      throw InputError(keys + ": " + buf);
     }
   }
   // From here on OUT holds no run.json until this run's: an earlier report there (a

@@ -155,7 +155,7 @@ inline CaseSize case_size(const Case& c) {
   const double height = c.tank.periodic ? c.tank.D : c.tank.fill_height;
   CaseSize s;
   s.particles = std::max(1.0, std::round(c.tank.L / dr)) * std::round(height / dr);
-  const double cell = 2.0 * c.numerics.support_over_dr * 0.5 * dr * (1.0 + c.numerics.neighbour_skin);
+  const double cell = c.numerics.support_over_dr * dr * (1.0 + c.numerics.neighbour_skin);
   s.cells = ((c.tank.L + 2.0 * cell) / cell + 1.0) * ((c.tank.D + 2.0 * cell) / cell + 1.0);
   return s;
 }

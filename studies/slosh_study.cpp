@@ -167,7 +167,8 @@ void add_sim_options(CLI::App* app, SimOptions& o, bool list_N) {
                   "wall seconds between checkpoints OUT/checkpoint.bin (default 900; 0: none); "
                   "a run continues from a matching checkpoint")
       ->type_name("SECONDS");
-  app->add_flag("--quiet", o.quiet, "no progress line on stderr, no summary on stdout (a failure still says why)");
+  app->add_flag("--quiet", o.quiet,
+                "no progress line on stderr, no summary on stdout (a failure still says why)");
 }
 
 /// Everything a simulating command needs, validated.
