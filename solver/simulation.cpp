@@ -310,16 +310,10 @@ double Simulation::step(double t_limit) {
 
 double Simulation::choose_dt(const StageResult& s, double t_limit, int& limit,
                              double dt_cap) {
-  double dt;
-  if (case_.numerics.dt_fixed > 0.0) {
-    dt = case_.numerics.dt_fixed;
-    limit = kFixed;
-  } else {
-    dt = adaptive_dt(s, &limit);
-    if (dt_cap < dt) {
-      dt = dt_cap;
-      limit = kErrorControl;
-    }
+  double dt = uncapped_dt(s, &limit);
+  if (limit != kFixed && dt_cap < dt) {
+    dt = dt_cap;
+    limit = kErrorControl;
   }
   if (dt0_ == 0.0) dt0_ = dt;
   if (dt < case_.numerics.dt_collapse * dt0_) {
@@ -803,13 +797,15 @@ void Simulation::evaluate_fields() {
 
 void Simulation::refresh_fields() { stage_at_current_state(); }
 
-double Simulation::step_bound(int* limit) {
+double Simulation::uncapped_dt(const StageResult& s, int* limit) const {
   if (case_.numerics.dt_fixed > 0.0) {
     if (limit) *limit = kFixed;
     return case_.numerics.dt_fixed;
   }
-  return adaptive_dt(stage_at_current_state(), limit);
+  return adaptive_dt(s, limit);
 }
+
+double Simulation::step_bound(int* limit) { return uncapped_dt(stage_at_current_state(), limit); }
 
 std::vector<std::string> Simulation::series_names() const {
   std::vector<std::string> n = {"t",       "t_over_T", "E_K",    "E_P",     "E_C",

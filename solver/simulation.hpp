@@ -206,6 +206,8 @@ class Simulation {
   StageResult stage_at_current_state();
   // limit (may be null): which of the limits set it (StepLimit)
   double adaptive_dt(const StageResult& s, int* limit = nullptr) const;
+  /// numerics.dt_fixed where given, else adaptive_dt: the step before any error-control cap.
+  double uncapped_dt(const StageResult& s, int* limit) const;
   /// RK4's density-diffusion limit delta_factor / max_i sum_j delta_ij |F_ij| V_j (infinite
   /// where no particle diffuses); for the IMEX schemes the step-size control's shortest step.
   double delta_limit(const StageResult& s) const;

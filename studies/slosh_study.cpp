@@ -180,8 +180,11 @@ struct Resolved {
   slosh::RunOptions run;
 };
 
-/// The resolution N applied to the case, with the case's range checks named after --N.
-std::string fixed(double x, int digits = 4);
+std::string fixed(double x, int digits = 4) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*g", digits, x);
+  return buf;
+}
 
 /// About the peak memory of one run of c: the program, the particles at the peak RSS per
 /// particle measured at N = 200 (1014 B with RK4; the IMEX schemes add their Krylov vectors),
@@ -211,6 +214,7 @@ std::string gib(double bytes) {
   return buf;
 }
 
+/// The resolution N applied to the case, with the case's range checks named after --N.
 void check_N(const slosh::Case& c, int N, const std::string& given) {
   slosh::Case probe = c;
   probe.numerics.N = N;
@@ -380,12 +384,6 @@ void say(const std::string& line) {
 
 void complain(const std::string& line) {
   if (slosh::mpi_is_root()) std::cerr << "slosh-study: " << line << std::endl;
-}
-
-std::string fixed(double x, int digits) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*g", digits, x);
-  return buf;
 }
 
 /// --threads, else under MPI (without OMP_NUM_THREADS) the node's cores shared among its
