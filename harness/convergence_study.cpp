@@ -4,10 +4,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "case_io.hpp"
 #include "convergence.hpp"
@@ -28,6 +30,10 @@ constexpr const char* kConvergenceSchema = "slosh-study.convergence/1";
 json opt_json(const std::optional<double>& x) { return x ? json(*x) : json(nullptr); }
 
 json order_json(const OrderEstimate& e, const std::string& quantity) {
+  // the levels are resolutions N, integers like the summary's "N" (the estimate keeps them in
+  // double for its ratios)
+  std::vector<long> N_used;
+  for (double N : e.N_used) N_used.push_back(std::lround(N));
   return {{"p", opt_json(e.p)},
           {"status", e.status},
           {"reason", e.reason},
@@ -39,7 +45,7 @@ json order_json(const OrderEstimate& e, const std::string& quantity) {
           {"eps32", opt_json(e.eps32)},
           {"e_a21", opt_json(e.e_a21)},
           {"e_ext21", opt_json(e.e_ext21)},
-          {"N_used", e.N_used}};
+          {"N_used", N_used}};
 }
 
 /// A result with status "insufficient" and the reason, for levels that cannot be used.

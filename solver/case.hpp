@@ -142,10 +142,24 @@ inline double particle_spacing(const Case& c) {
   return (c.tank.periodic || H <= 0.0) ? c.tank.D / c.numerics.N : H / c.numerics.N;
 }
 
+/// The kernel support 2h (m): numerics.support_over_dr x dr.
+inline double kernel_support(const Case& c) {
+  return c.numerics.support_over_dr * particle_spacing(c);
+}
+
+/// The Verlet skin of the neighbour lists (m): numerics.neighbour_skin x 2h, or 0 where the band
+/// of ghosts 2h + skin would reach half the box (ghosts.hpp: one image per wall). The cells of
+/// the neighbour search have side 2h + skin, the band of ghosts the same width.
+inline double neighbour_skin(const Case& c) {
+  const double support = kernel_support(c);
+  const double skin = c.numerics.neighbour_skin * support;
+  return support + skin >= 0.5 * std::min(c.tank.L, c.tank.D) ? 0.0 : skin;
+}
+
 /// The size of a case before it is built: the fluid particles (the lattice round(L/dr) x
 /// round(H/dr), the menisci left out) and the cells of the neighbour search over the tank and
-/// its ghost band (cells of side 2h (1 + skin) = 4.4 dr). In double, so that an absurd case
-/// gives a large number rather than an overflow.
+/// its ghost band (Rhs: cells of side 2h + skin, the tank padded by one cell on each side). In
+/// double, so that an absurd case gives a large number rather than an overflow.
 struct CaseSize {
   double particles = 0;
   double cells = 0;
@@ -155,8 +169,9 @@ inline CaseSize case_size(const Case& c) {
   const double height = c.tank.periodic ? c.tank.D : c.tank.fill_height;
   CaseSize s;
   s.particles = std::max(1.0, std::round(c.tank.L / dr)) * std::round(height / dr);
-  const double cell = c.numerics.support_over_dr * dr * (1.0 + c.numerics.neighbour_skin);
-  s.cells = ((c.tank.L + 2.0 * cell) / cell + 1.0) * ((c.tank.D + 2.0 * cell) / cell + 1.0);
+  const double cell = kernel_support(c) + neighbour_skin(c);
+  s.cells = std::max(1.0, std::ceil((c.tank.L + 2.0 * cell) / cell)) *
+            std::max(1.0, std::ceil((c.tank.D + 2.0 * cell) / cell));
   return s;
 }
 

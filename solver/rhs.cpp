@@ -68,7 +68,7 @@ Physics Physics::from_case(const Case& c) {
   Physics ph;
   ph.domain = {c.tank.L, c.tank.D, c.tank.periodic};
   ph.dr = particle_spacing(c);
-  ph.l = c.numerics.support_over_dr * ph.dr;
+  ph.l = kernel_support(c);
   ph.h = 0.5 * ph.l;
   ph.rho0 = c.fluid.rho0;
   ph.mu = c.fluid.mu;
@@ -99,8 +99,7 @@ Physics Physics::from_case(const Case& c) {
   const double no_surface = -std::numeric_limits<double>::infinity();
   ph.lambda_surface = c.tank.periodic ? no_surface : c.numerics.fs_lambda_surface;
   ph.lambda_layer = c.tank.periodic ? no_surface : c.numerics.fs_lambda_layer;
-  ph.skin = c.numerics.neighbour_skin * ph.l;
-  if (ph.l + ph.skin >= 0.5 * std::min(c.tank.L, c.tank.D)) ph.skin = 0.0;
+  ph.skin = neighbour_skin(c);
   return ph;
 }
 

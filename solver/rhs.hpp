@@ -52,8 +52,8 @@ struct Physics {
   /// Below this smallest eigenvalue of B the renormalisation is not applied (L = I):
   /// particles with almost no neighbours on one side (spray) have a near-singular B.
   double lambda_renorm;
-  /// Verlet skin of the neighbour lists (m): numerics.neighbour_skin x 2h, or 0 where the
-  /// band of ghosts 2h + skin would reach half the box (ghosts.hpp: one image per wall).
+  /// Verlet skin of the neighbour lists (m): neighbour_skin(case), numerics.neighbour_skin x
+  /// 2h, or 0 where the band of ghosts 2h + skin would reach half the box.
   double skin = 0.0;
   static Physics from_case(const Case& c);
 };

@@ -35,6 +35,7 @@
 #include "motion.hpp"
 #include "mpi_dist.hpp"
 #include "run_report.hpp"
+#include "simulation.hpp"
 #include "slosh_build_id.hpp"
 
 namespace {
@@ -355,10 +356,47 @@ Resolved resolve(const SimOptions& o) {
   return r;
 }
 
+/// --threads, else under MPI (without OMP_NUM_THREADS) the node's cores shared among its
+/// ranks: OpenMP threads of several ranks oversubscribing the cores slow every step down.
+void set_threads(const Resolved& r) {
+  if (r.run.threads > 0) {
+    omp_set_num_threads(r.run.threads);
+  } else if (slosh::mpi_size() > 1 && std::getenv("OMP_NUM_THREADS") == nullptr) {
+    omp_set_num_threads(std::max(1, omp_get_num_procs() / slosh::mpi_local_size()));
+  }
+}
+
+/// The size of one level of a plan: one member built (the particles as a run builds them, the
+/// menisci included), the largest time step its first step could take and the steps the window
+/// takes at that step: an estimate of the cost, not a bound (dt follows the flow: it shortens
+/// as the velocities grow, and lengthens where the forced tank's acceleration, largest at t = 0,
+/// falls).
+nlohmann::json plan_level(const slosh::Case& level, double periods) {
+  slosh::Simulation sim(level, level.ensemble.seed);
+  int limit = 0;
+  const double dt = sim.step_bound(&limit);
+  const double particles = static_cast<double>(sim.particles().size());
+  const double steps = std::ceil(periods * sim.period() / dt);
+  return {{"N", level.numerics.N},
+          {"particles", sim.particles().size()},
+          {"first_dt", dt},
+          {"first_dt_limit", slosh::Simulation::step_limit_name(limit)},
+          {"steps_at_first_dt", steps},
+          {"particle_steps_at_first_dt", steps * particles}};
+}
+
 /// --dry-run: the study as it would run (the resolved case with the study's levels and
-/// members, the window, the output folder) as JSON on stdout; nothing runs or is written.
+/// members, the window, the output folder, and each level's particles and estimated steps)
+/// as JSON on stdout; nothing runs or is written.
 int print_plan(const SimOptions& o, const Resolved& r) {
   if (!slosh::mpi_is_root()) return 0;
+  set_threads(r);
+  nlohmann::json levels = nlohmann::json::array();
+  for (int N : r.N) {
+    slosh::Case level = r.c;
+    level.numerics.N = N;
+    levels.push_back(plan_level(level, r.c.time.periods));
+  }
   slosh::Case c = r.c;
   c.ensemble.reps = r.reps;
   if (o.command == "convergence") c.ensemble.N_list = r.N;
@@ -370,6 +408,7 @@ int print_plan(const SimOptions& o, const Resolved& r) {
                       {"reps", r.reps},
                       {"periods", r.c.time.periods},
                       {"out", r.run.out_dir},
+                      {"levels", levels},
                       {"case", slosh::case_to_json(c)}};
   if (!r.preset.empty()) j["why"] = slosh::study_preset(r.preset).why;
   std::cout << j.dump(2) << std::endl;
@@ -384,16 +423,6 @@ void say(const std::string& line) {
 
 void complain(const std::string& line) {
   if (slosh::mpi_is_root()) std::cerr << "slosh-study: " << line << std::endl;
-}
-
-/// --threads, else under MPI (without OMP_NUM_THREADS) the node's cores shared among its
-/// ranks: OpenMP threads of several ranks oversubscribing the cores slow every step down.
-void set_threads(const Resolved& r) {
-  if (r.run.threads > 0) {
-    omp_set_num_threads(r.run.threads);
-  } else if (slosh::mpi_size() > 1 && std::getenv("OMP_NUM_THREADS") == nullptr) {
-    omp_set_num_threads(std::max(1, omp_get_num_procs() / slosh::mpi_local_size()));
-  }
 }
 
 int command_run(const SimOptions& o) {

@@ -789,6 +789,8 @@ TEST_F(CliTest, ConvergenceWritesItsReport) {
   }
   EXPECT_EQ(c["observed_order"]["method"], "celik2008-three-level");
   EXPECT_EQ(c["observed_order_history"]["method"], "l2-norm-history");
+  // the levels used, finest first, as the integers of "N"
+  EXPECT_EQ(c["observed_order"]["N_used"].dump(), "[10,9,8]");
   EXPECT_TRUE(c["richardson"].contains("value"));
   EXPECT_EQ(c["gci"]["safety_factor"], 1.25);
 }
@@ -817,6 +819,37 @@ TEST_F(CliTest, QuickPresetIsTheDefaultStudy) {
   EXPECT_EQ(smaller["N"], json({8, 10}));
   EXPECT_EQ(smaller["reps"], 2);
   EXPECT_EQ(smaller["periods"], kQuickPeriods);
+  // a size per level, finer levels more particles and more steps
+  ASSERT_EQ(plan["levels"].size(), kQuickN.size());
+  for (std::size_t i = 0; i < kQuickN.size(); ++i) {
+    const json& level = plan["levels"][i];
+    EXPECT_EQ(level["N"], kQuickN[i]);
+    if (i == 0) continue;
+    const json& coarser = plan["levels"][i - 1];
+    EXPECT_GT(level["particles"].get<long>(), coarser["particles"].get<long>());
+    EXPECT_GT(level["steps_at_first_dt"].get<double>(), coarser["steps_at_first_dt"].get<double>());
+  }
+}
+
+// A dry run's size of a level is that of the run: its particles, and for a liquid at rest
+// (dt constant) its steps; the step is the first step's limit.
+TEST_F(CliTest, DryRunSizesTheLevelAsItRuns) {
+  const std::string args = "ensemble hydrostatic --N 8 --reps 1 --periods 0.1 --threads 1 --quiet";
+  const Result dry = run(args + " --dry-run --out e");
+  ASSERT_EQ(dry.code, 0) << dry.err;
+  ASSERT_FALSE(fs::exists(tmp_ / "e"));
+  const json level = json::parse(dry.out)["levels"].at(0);
+  ASSERT_EQ(run(args + " --out e").code, 0);
+  const json member = read_json(tmp_ / "e" / "members" / "0" / "run.json");
+  EXPECT_EQ(level["N"], 8);
+  EXPECT_EQ(level["particles"], member["particles"]);
+  const double steps = level["steps_at_first_dt"].get<double>();
+  EXPECT_EQ(steps, std::ceil(0.1 * member["T"].get<double>() / level["first_dt"].get<double>()));
+  EXPECT_NEAR(member["steps"].get<double>(), steps, 0.02 * steps + 1.0);
+  EXPECT_DOUBLE_EQ(level["particle_steps_at_first_dt"].get<double>(),
+                   steps * member["particles"].get<double>());
+  const std::string limit = level["first_dt_limit"];
+  EXPECT_TRUE(member["time_step"]["limited_by"].contains(limit)) << limit;
 }
 
 /// Rewrites every member's E_diss/dE (its final value and its series, scaled by t/t_end)
