@@ -383,12 +383,41 @@ std::string checkpoint_path(const std::string& dir) {
   return (fs::path(dir) / "checkpoint.bin").string();
 }
 
+void check_first_step(Simulation& sim) {
+  int limit = 0;
+  const double dt = sim.step_bound(&limit);
+  const double t_end = sim.config().time.periods * sim.period();
+  const double steps = (t_end - sim.time()) / dt;
+  constexpr double kMaxSteps = 1e9;
+  if (steps <= kMaxSteps) return;
+  const std::string name = Simulation::step_limit_name(limit);
+  const std::map<std::string, std::string> keys_of = {
+      {"acoustic", "fluid.c0, numerics.cfl"},
+      {"viscous", "fluid.mu, fluid.rho0, numerics.visc_factor"},
+      {"density_diffusion", "numerics.C_delta, numerics.delta_factor"},
+      {"body_force", "fluid.g, motion.A, motion.f, numerics.force_factor"},
+      {"dt_fixed", "numerics.dt_fixed"}};
+  const auto it = keys_of.find(name);
+  const std::string keys = it != keys_of.end() ? it->second : "the case";
+  char buf[256];
+  std::snprintf(buf, sizeof buf,
+                "the first time step is at most %.3g s (%s limit): %.3g s (time.periods / "
+                "motion.f) take at least %.3g steps, more than %.0e",
+                dt, name.c_str(), t_end, steps, kMaxSteps);
+  throw InputError(keys + ": " + buf);
+}
+
 int run_case(const Case& c, std::uint64_t seed, const RunOptions& opt, json* summary_out) {
   if (opt.threads > 0) omp_set_num_threads(opt.threads);
   Simulation sim(c, seed);
-  ensure_directory(opt.out_dir);
   const fs::path out(opt.out_dir);
   const std::string ckpt = checkpoint_path(opt.out_dir);
+  // A run that starts at t = 0 (no checkpoint to continue) is checked before OUT is touched;
+  // one whose checkpoint turns out not to fit, once that is known
+  std::error_code exists_ec;
+  const bool had_checkpoint = fs::exists(ckpt, exists_ec);
+  if (!had_checkpoint) check_first_step(sim);
+  ensure_directory(opt.out_dir);
 
   RunCursor cursor;
   std::vector<RunSegment> segments;
@@ -434,33 +463,7 @@ int run_case(const Case& c, std::uint64_t seed, const RunOptions& opt, json* sum
     }
     control.resume = &cursor;
   }
-  if (!resumed) {
-    // A case whose first step is absurdly short (a key far from its physical range) would run
-    // for years: refused as bad input, before OUT is touched. The bound is the largest step
-    // the control could take; the flow's later steps are shorter still.
-    int limit = 0;
-    const double dt = sim.step_bound(&limit);
-    const double t_end = c.time.periods * sim.period();
-    const double steps = (t_end - sim.time()) / dt;
-    constexpr double kMaxSteps = 1e9;
-    if (!(steps <= kMaxSteps)) {
-      const std::string name = Simulation::step_limit_name(limit);
-      const std::map<std::string, std::string> keys_of = {
-          {"acoustic", "fluid.c0, numerics.cfl"},
-          {"viscous", "fluid.mu, fluid.rho0, numerics.visc_factor"},
-          {"density_diffusion", "numerics.C_delta, numerics.delta_factor"},
-          {"body_force", "fluid.g, motion.A, motion.f, numerics.force_factor"},
-          {"dt_fixed", "numerics.dt_fixed"}};
-      const auto it = keys_of.find(name);
-      const std::string keys = it != keys_of.end() ? it->second : "the case";
-      char buf[256];
-      std::snprintf(buf, sizeof buf,
-                    "the first time step is at most %.3g s (%s limit): %.3g s (time.periods / "
-                    "motion.f) take at least %.3g steps, more than %.0e",
-                    dt, name.c_str(), t_end, steps, kMaxSteps);
-      throw InputError(keys + ": " + buf);
-    }
-  }
+  if (!resumed && had_checkpoint) check_first_step(sim);
   // From here on OUT holds no run.json until this run's: an earlier report there (a
   // shorter run being extended, another run) must not pass for this run while it is going.
   {

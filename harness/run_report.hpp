@@ -11,6 +11,8 @@
 
 namespace slosh {
 
+class Simulation;
+
 struct RunOptions {
   int threads = 0;               // > 0: omp_set_num_threads; 0: the OpenMP default
   double vtk_every_periods = 0;  // > 0: a .vtu snapshot every X periods under OUT/vtk/
@@ -29,6 +31,12 @@ struct RunOptions {
 
 /// The checkpoint file of a run directory: DIR/checkpoint.bin.
 std::string checkpoint_path(const std::string& dir);
+
+/// A case whose first time step is absurdly short (a key far from its physical range) would
+/// run for years: throws InputError naming the keys of the limit that sets the step where the
+/// run from sim's state to the case's end would take more than 1e9 steps at the largest step
+/// the control could take (Simulation::step_bound; the flow's later steps are mostly shorter).
+void check_first_step(Simulation& sim);
 
 /// Runs the case with the seed and writes the reports into opt.out_dir (created if
 /// needed); run.json is written whatever the outcome, except on SIGINT/SIGTERM/SIGHUP, where

@@ -351,6 +351,14 @@ Resolved resolve(const SimOptions& o) {
                      fixed(r.c.time.periods / r.run.vtk_every_periods, 3) +
                      " snapshots; at most 1e+04 (a file each): give a larger interval");
   }
+  // each level's first step, before anything is written (run_case checks it too, but after
+  // an ensemble or a study has made its folders)
+  for (int N : r.N) {
+    slosh::Case level = r.c;
+    level.numerics.N = N;
+    slosh::Simulation sim(level, level.ensemble.seed);
+    slosh::check_first_step(sim);
+  }
   r.run.quiet = o.quiet || !slosh::mpi_is_root();
   r.run.out_dir = o.out.empty() ? "out/" + o.command + "-" + r.c.name : o.out;
   return r;
@@ -375,8 +383,9 @@ nlohmann::json plan_level(const slosh::Case& level, double periods) {
   slosh::Simulation sim(level, level.ensemble.seed);
   int limit = 0;
   const double dt = sim.step_bound(&limit);
-  const double particles = static_cast<double>(sim.particles().size());
-  const double steps = std::ceil(periods * sim.period() / dt);
+  // integers: check_first_step holds the steps to 1e9, check_N the particles to 1e9
+  const auto particles = static_cast<long long>(sim.particles().size());
+  const auto steps = static_cast<long long>(std::ceil(periods * sim.period() / dt));
   return {{"N", level.numerics.N},
           {"particles", sim.particles().size()},
           {"first_dt", dt},

@@ -194,6 +194,21 @@ TEST_F(CliTest, BadInputExitsTwoWithAMessageAndLeavesReportsAlone) {
   EXPECT_FALSE(fs::exists(tmp_ / "out" / "series.csv"));
 }
 
+// A case whose first step is absurdly short is refused before any folder is made, by every
+// command that would run it.
+TEST_F(CliTest, AbsurdFirstStepMakesNoFolder) {
+  const std::string keys = " water-forced --periods 0.05 --set fluid.mu=1e300 --quiet --out fresh";
+  for (const std::string& args : {"run" + keys + " --N 8", "ensemble" + keys + " --N 8 --reps 2",
+                                  "convergence" + keys + " --N 8,10 --reps 2",
+                                  "convergence" + keys + " --N 8,10 --reps 2 --dry-run"}) {
+    SCOPED_TRACE(args);
+    const Result r = run(args);
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("fluid.mu"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(tmp_ / "fresh"));
+  }
+}
+
 TEST_F(CliTest, LimitsOfTheMachineAreRefusedUpFront) {
   // More memory than the process may have, and more threads than --threads allows given
   // through OMP_NUM_THREADS: exit 2 and one line before anything is written (an earlier report
@@ -843,11 +858,11 @@ TEST_F(CliTest, DryRunSizesTheLevelAsItRuns) {
   const json member = read_json(tmp_ / "e" / "members" / "0" / "run.json");
   EXPECT_EQ(level["N"], 8);
   EXPECT_EQ(level["particles"], member["particles"]);
-  const double steps = level["steps_at_first_dt"].get<double>();
+  ASSERT_TRUE(level["steps_at_first_dt"].is_number_integer());
+  const long steps = level["steps_at_first_dt"];
   EXPECT_EQ(steps, std::ceil(0.1 * member["T"].get<double>() / level["first_dt"].get<double>()));
   EXPECT_NEAR(member["steps"].get<double>(), steps, 0.02 * steps + 1.0);
-  EXPECT_DOUBLE_EQ(level["particle_steps_at_first_dt"].get<double>(),
-                   steps * member["particles"].get<double>());
+  EXPECT_EQ(level["particle_steps_at_first_dt"], steps * member["particles"].get<long>());
   const std::string limit = level["first_dt_limit"];
   EXPECT_TRUE(member["time_step"]["limited_by"].contains(limit)) << limit;
 }
