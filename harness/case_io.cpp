@@ -7,6 +7,7 @@
 #include <charconv>
 #include <climits>
 #include <cmath>
+#include <cstdio>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -574,17 +575,29 @@ void apply_set(Case& c, const std::string& assignment) {
   if (key.empty()) {
     throw InputError("--set " + assignment + ": empty key, expected key.path=value");
   }
-  json value = json::parse(raw, nullptr, /*allow_exceptions=*/false);
-  if (value.is_discarded() && !is_string_field(key)) {
-    try {  // a number past double's range (1e400) is not a string to complain about
-      const json probe = json::parse(raw);
-      (void)probe;
-    } catch (const json::out_of_range&) {
+  // the value as JSON (a number, true, an object for a whole group), else the text itself; an
+  // object is read as strictly as a case file (no key twice, no deep nesting)
+  json value;
+  bool parsed = true;
+  std::string duplicate;
+  try {
+    value = json::parse(raw, duplicate_key_finder(duplicate));
+  } catch (const TooDeep&) {
+    throw InputError("--set " + key + ": the value is nested deeper than " +
+                     std::to_string(kMaxCaseDepth) + " levels");
+  } catch (const json::out_of_range&) {  // a number past double's range (1e400)
+    if (!is_string_field(key)) {
       throw InputError("--set " + assignment + ": " + key + ": number out of range of a double");
-    } catch (const json::exception&) {
     }
+    parsed = false;
+  } catch (const json::exception&) {
+    parsed = false;
   }
-  if (value.is_discarded() || (is_string_field(key) && !value.is_string())) value = raw;
+  if (parsed && !duplicate.empty()) {
+    throw InputError("--set " + key + ": " + key + "." + duplicate +
+                     ": given twice in one object (JSON keys must be unique)");
+  }
+  if (!parsed || (is_string_field(key) && !value.is_string())) value = raw;
 
   Case updated = c;  // c stays untouched when the assignment is rejected
   apply_path(updated, key, value, Context{key, true});
@@ -596,19 +609,53 @@ void apply_set(Case& c, const std::string& assignment) {
   c = std::move(updated);
 }
 
-void validate_case(const Case& c) {
-  if (c.name.empty()) throw InputError("name: must be non-empty, got \"\"");
-  // the name labels the reports and names the default output folder out/COMMAND-NAME
-  for (const char ch : c.name) {
-    if (ch == '/' || ch == '\\' || static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f) {
-      throw InputError("name: no '/', '\\' or control characters (it names the default output "
-                       "folder out/COMMAND-NAME), got \"" + c.name + "\"");
+/// A label of the reports, `key` naming it in the messages: non-empty UTF-8 of at most 200
+/// characters, without control characters (C0, DEL, C1, and the bidirectional overrides and
+/// isolates, which reorder the text a terminal shows around them) or, where `path_part` (the
+/// case's name, which names the default output folder out/COMMAND-NAME), '/' and '\\'.
+void validate_label(const std::string& key, const std::string& value, bool path_part) {
+  const std::string why = path_part ? " (it names the default output folder out/COMMAND-NAME)"
+                                    : " (a label of the reports)";
+  const auto refuse = [&](const std::string& what) {
+    throw InputError(key + ": " + what + why + ", got \"" + escaped(value, 240) + "\"");
+  };
+  if (value.empty() && path_part) refuse("must be non-empty");
+  std::size_t characters = 0;
+  for (std::size_t i = 0; i < value.size();) {
+    const auto b = static_cast<unsigned char>(value[i]);
+    const std::size_t len = b < 0x80 ? 1 : (b >> 5) == 0x6 ? 2 : (b >> 4) == 0xe ? 3
+                                                              : (b >> 3) == 0x1e ? 4 : 0;
+    if (len == 0 || i + len > value.size()) refuse("not valid UTF-8");
+    std::uint32_t cp = len == 1 ? b : b & (0x7f >> len);
+    for (std::size_t k = 1; k < len; ++k) {
+      const auto cont = static_cast<unsigned char>(value[i + k]);
+      if ((cont >> 6) != 0x2) refuse("not valid UTF-8");
+      cp = (cp << 6) | (cont & 0x3f);
     }
+    if (path_part && (b == '/' || b == '\\')) refuse("no '/' or '\\'");
+    if (cp < 0x20 || (cp >= 0x7f && cp <= 0x9f) || (cp >= 0x202a && cp <= 0x202e) ||
+        (cp >= 0x2066 && cp <= 0x2069)) {
+      refuse("no control characters");
+    }
+    ++characters;
+    i += len;
   }
-  if (c.name.size() > 200) {
-    throw InputError("name: at most 200 characters (it names the default output folder), got " +
-                     std::to_string(c.name.size()));
+  if (characters > 200) {
+    throw InputError(key + ": at most 200 characters" + why + ", got " +
+                     std::to_string(characters));
   }
+}
+
+/// x with three significant digits, for a bound computed from other keys.
+std::string sig3(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", x);
+  return buf;
+}
+
+void validate_case(const Case& c) {
+  validate_label("name", c.name, true);
+  validate_label("fluid.name", c.fluid.name, false);
   visit_fields(c, [](const char* g, const char* k, const auto& field) {
     if constexpr (std::is_same_v<std::remove_cvref_t<decltype(field)>, double>) {
       require(std::isfinite(field), std::string(g) + "." + k, "finite", field);
@@ -633,10 +680,28 @@ void validate_case(const Case& c) {
           "> 0 and < 90", t.meniscus_angle_deg);
 
   const auto& f = c.fluid;
-  require(f.rho0 > 0, "fluid.rho0", "> 0", f.rho0);
+  // the densest liquid metal, mercury, is 13 534 kg/m^3; past 1e5 the energies of a tank of
+  // centimetres come near double's range
+  require(f.rho0 > 0 && f.rho0 <= 1e5, "fluid.rho0", "> 0 and <= 1e5", f.rho0);
   require(f.mu >= 0, "fluid.mu", ">= 0", f.mu);
   require(f.c0 > 0, "fluid.c0", "> 0", f.c0);
   require(f.g >= 0, "fluid.g", ">= 0", f.g);
+  if (t.periodic) {
+    // the box has no walls to hold a liquid under gravity, nor a tank to move
+    require(f.g == 0, "fluid.g", "0 in a periodic box", f.g);
+  } else {
+    // weak compressibility: p = c0^2 (rho - rho0) compresses the liquid at rest to
+    // rho0 exp(g H / c0^2) at the bottom; the model assumes a density within about 1 % of rho0
+    // (c0 >= 10 sqrt(g H), Monaghan 1994), and past 10 % (c0 < 3.2 sqrt(g H)) the liquid at
+    // rest is already a compressed gas (a tiny c0, or a tank of kilometres)
+    const double ln_1_1 = std::log(1.1);
+    const double gH = f.g * t.fill_height;
+    require(gH <= ln_1_1 * f.c0 * f.c0, "fluid.c0",
+            ">= 3.2 sqrt(fluid.g tank.fill_height) = " + sig3(std::sqrt(gH / ln_1_1)) +
+                " m/s (at rest the density at the bottom, rho0 exp(g H / c0^2), at most "
+                "1.1 rho0; weakly compressible: c0 >= 10 sqrt(g H))",
+            f.c0);
+  }
 
   const auto& n = c.numerics;
   require(n.N >= 4 && n.N <= 2000, "numerics.N", ">= 4 and <= 2000", n.N);
@@ -697,8 +762,9 @@ void validate_case(const Case& c) {
           n.shift_relax);
   require(n.cfl > 0 && n.cfl <= 3, "numerics.cfl", "> 0 and <= 3", n.cfl);
   require(n.visc_factor > 0, "numerics.visc_factor", "> 0", n.visc_factor);
-  require(n.implicit_tolerance > 0 && n.implicit_tolerance < 1, "numerics.implicit_tolerance",
-          "> 0 and < 1", n.implicit_tolerance);
+  // a relative residual below 1e-14 is past double precision's reach: the solve cannot meet it
+  require(n.implicit_tolerance >= 1e-14 && n.implicit_tolerance < 1,
+          "numerics.implicit_tolerance", ">= 1e-14 and < 1", n.implicit_tolerance);
   require(n.implicit_max_iterations >= 1, "numerics.implicit_max_iterations", ">= 1",
           n.implicit_max_iterations);
   require(n.implicit_restart >= 1 && n.implicit_restart <= 200, "numerics.implicit_restart",
@@ -717,6 +783,10 @@ void validate_case(const Case& c) {
           ">= 0 and <= 1", n.neighbour_skin);
 
   const auto& m = c.motion;
+  if (t.periodic && m.law != MotionLawKind::None) {
+    throw InputError("motion.law: must be \"none\" in a periodic box (it has no tank to move), "
+                     "got \"" + std::string(enum_to_string(m.law)) + "\"");
+  }
   require(m.A >= 0, "motion.A", ">= 0", m.A);
   require(m.f > 0, "motion.f", "> 0", m.f);
   require(m.sigma >= 0, "motion.sigma", ">= 0", m.sigma);
@@ -804,7 +874,16 @@ Case load_case(const std::string& name_or_path) {
                      "applies would depend on the reader)");
   }
   Case c = case_from_json(j, path);
-  if (!j.is_object() || !j.contains("name")) c.name = fs::path(path).stem().string();
+  if (!j.is_object() || !j.contains("name")) {
+    c.name = fs::path(path).stem().string();
+    try {
+      validate_label("name", c.name, true);
+    } catch (const InputError& e) {
+      throw InputError(escaped(path, 240) + ": the case's name is its file name without "
+                       "\".json\", which cannot serve: " + e.what() +
+                       "; give \"name\" in the file");
+    }
+  }
   // a recorded motion named by a relative path is the case file's neighbour: resolved against
   // the case file's folder, so that the case runs from any working directory (the built-in
   // bases name no file, so a file here is the case file's)

@@ -47,13 +47,17 @@ std::vector<CaseKeySpec> make_specs() {
       {"tank.vortex_U", "m/s", any, any, "0 unless tank.periodic is true", {}, "",
        "periodic box only: amplitude U of the initial Taylor-Green vortex; 0 is fluid at rest"},
       // fluid
-      {"fluid.name", "", any, any, "", {}, "",
+      {"fluid.name", "", any, any, "at most 200 characters, no control characters", {}, "",
        "a label for the reports (\"water\", \"oil\"); not used by the physics"},
-      {"fluid.rho0", "kg/m^3", gt(0), any, "", {}, "", "reference density rho0"},
+      {"fluid.rho0", "kg/m^3", gt(0), le(1e5), "", {}, "",
+       "reference density rho0 (the densest liquid, mercury, is 13 534)"},
       {"fluid.mu", "Pa s", ge(0), any, "", {}, "", "dynamic viscosity mu"},
-      {"fluid.c0", "m/s", gt(0), any, "", {}, "",
-       "artificial speed of sound; p = c0^2 (rho - rho0)"},
-      {"fluid.g", "m/s^2", ge(0), any, "", {}, "", "gravity"},
+      {"fluid.c0", "m/s", any, any,
+       "> 0; >= 3.2 sqrt(g H) (g H = 0: any c0 > 0): at rest the density at the bottom, "
+       "rho0 exp(g H / c0^2), at most 1.1 rho0", {}, "",
+       "artificial speed of sound; p = c0^2 (rho - rho0); weakly compressible: c0 >= 10 "
+       "sqrt(g H) and 10 U_max (Monaghan 1994)"},
+      {"fluid.g", "m/s^2", ge(0), any, "0 in a periodic box", {}, "", "gravity"},
       {"fluid.wall", "", any, any, "", {"free-slip", "no-slip"}, "",
        "wall condition of the viscous term ([model.md](model.md#walls))"},
       // numerics
@@ -107,8 +111,9 @@ std::vector<CaseKeySpec> make_specs() {
        "no renormalisation (L = I) where the smallest eigenvalue of B is below this"},
       {"numerics.integrator", "", any, any, "", {"rk4", "ark3", "ark4", "ark5"}, "",
        "time integration ([numerics.md](numerics.md)); the ark schemes are experimental"},
-      {"numerics.implicit_tolerance", "-", gt(0), lt(1), "", {}, "",
-       "IMEX: relative residual of each implicit stage solve"},
+      {"numerics.implicit_tolerance", "-", ge(1e-14), lt(1), "", {}, "",
+       "IMEX: relative residual of each implicit stage solve (below 1e-14 double precision "
+       "cannot meet it)"},
       {"numerics.implicit_max_iterations", "-", ge(1), any, "", {}, "",
        "IMEX: GMRES products per stage before the run stops as diverged"},
       {"numerics.implicit_restart", "-", ge(1), le(200), "", {}, "",
@@ -137,7 +142,8 @@ std::vector<CaseKeySpec> make_specs() {
        "the lists, so the results, are the same bits for any skin; 0 searches at every stage"},
       // motion
       {"motion.law", "", any, any, "", {"damped-cosine", "file", "coupled", "none"}, "",
-       "tank motion: forced damped cosine, a recorded file, the coupled 1-DoF rig, or at rest"},
+       "tank motion: forced damped cosine, a recorded file, the coupled 1-DoF rig, or at rest "
+       "(\"none\", the only law of a periodic box)"},
       {"motion.A", "m", ge(0), any, "", {}, "",
        "amplitude: y = -A exp(-sigma t) cos(2 pi f t); also sets dE and the default U_max"},
       {"motion.f", "Hz", gt(0), any, "", {}, "",
@@ -254,8 +260,11 @@ std::string case_schema_markdown() {
         "are an error. `\"base\": \"oil-forced\"` starts from another built-in case, and "
         "`\"schema\": \"slosh-study.case/1\"` may be given. `\"name\"` (default: the case "
         "file's name without `.json`, or the built-in case's) labels the reports and names the "
-        "default output folder `out/COMMAND-NAME`: non-empty, at most 200 characters, no `/`, `\\` "
-        "or control characters. `slosh-study show CASE` prints a case "
+        "default output folder `out/COMMAND-NAME`: non-empty UTF-8, at most 200 characters, no `/`, "
+        "`\\` or control characters (nor the bidirectional overrides); a file name that cannot "
+        "serve needs a `\"name\"` in the file. A `--set` value may be a JSON object for a whole "
+        "group (`--set 'fluid={\"mu\": 0.01, \"c0\": 20}'` sets the keys it names), read as "
+        "strictly as a case file. `slosh-study show CASE` prints a case "
         "with every key resolved, and `--set group.key=value` (repeatable, applied in order) "
         "changes one key on the command line. Every number must be finite. Units: SI; `T` is the "
         "period 1/`motion.f`, `dr` the particle spacing, `dE` the energy scale "

@@ -126,6 +126,7 @@ std::vector<std::string> study_preset_names() {
 int run_convergence(const Case& c, const std::vector<int>& N_list, int reps,
                     const RunOptions& opt) {
   const auto start = std::chrono::steady_clock::now();
+  check_report_files(opt.out_dir, {"convergence.json", "report.html"});
   ensure_directory(opt.out_dir);
   const fs::path out(opt.out_dir);
   std::vector<WorkItem> items;

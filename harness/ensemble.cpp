@@ -252,6 +252,7 @@ int write_ensemble_report(const Case& c, int N, int reps, const std::string& dir
 
 int run_ensemble(const Case& c, int N, int reps, const RunOptions& opt, json* out) {
   const auto start = std::chrono::steady_clock::now();
+  check_report_files(opt.out_dir, {"ensemble.json"});
   ensure_directory(opt.out_dir);  // every rank: safe against the race, fails alike
   const std::vector<WorkItem> items = ensemble_items(c, N, reps, opt.out_dir, "");
   const WorkOutcome w = run_work_items(items, opt);

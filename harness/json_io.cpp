@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "atomic_file.hpp"
 #include "errors.hpp"
 
 namespace slosh {
@@ -43,12 +44,31 @@ void ensure_directory(const std::string& path) {
   if (ec && !fs::is_directory(path, ec2)) throw InputError(prefix + " (" + ec.message() + ")");
   if (!fs::is_directory(path, ec2)) throw InputError(prefix + " (not a directory)");
   const std::string probe =
-      (fs::path(path) / (".slosh-probe." + std::to_string(::getpid()))).string();
+      (fs::path(path) / (".slosh-probe." + host_tag() + "." + std::to_string(::getpid())))
+          .string();
   {
     std::ofstream out(probe, std::ios::binary | std::ios::trunc);
     if (!out) throw InputError(prefix + " (cannot create a file in it)");
   }
   std::remove(probe.c_str());
+  // what a killed run of this machine left half-written (its reports are whole: renamed)
+  remove_stale_temporaries(path);
+}
+
+void check_report_files(const std::string& dir, std::initializer_list<const char*> files) {
+  for (const char* name : files) {
+    const fs::path p = fs::path(dir) / name;
+    std::error_code ec;
+    const fs::file_status st = fs::symlink_status(p, ec);
+    if (ec || !fs::exists(st)) continue;
+    const fs::file_status target = fs::status(p, ec);
+    if (ec) continue;  // a dangling link: the rename replaces it
+    if (!fs::is_regular_file(target)) {
+      throw InputError(p.string() + ": not a regular file (" +
+                       (fs::is_directory(target) ? std::string("a directory") : "another kind") +
+                       "): the report could not be written there; remove or rename it");
+    }
+  }
 }
 
 }  // namespace slosh

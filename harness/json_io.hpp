@@ -2,6 +2,7 @@
 // reported as InputError naming the path (exit code 2 of INTERFACE.md).
 #pragma once
 #include <nlohmann/json.hpp>
+#include <initializer_list>
 #include <string>
 
 #include "atomic_file.hpp"  // write_text_atomic
@@ -20,5 +21,10 @@ nlohmann::json read_json_file(const std::string& path);
 /// it (a probe file, removed again). Throws InputError "--out PATH: cannot create/write
 /// ..." otherwise.
 void ensure_directory(const std::string& path);
+
+/// Refuses (InputError) before a run, rather than after it, the report files of folder `dir`
+/// that could not be replaced: a name among `files` taken by a directory or another
+/// non-regular file.
+void check_report_files(const std::string& dir, std::initializer_list<const char*> files);
 
 }  // namespace slosh

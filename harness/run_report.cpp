@@ -386,6 +386,26 @@ std::string checkpoint_path(const std::string& dir) {
 void check_first_step(Simulation& sim) {
   int limit = 0;
   const double dt = sim.step_bound(&limit);
+  // the state at t = 0 (densities of the liquid at rest, its energies): an overflow here is a
+  // case far outside the model's range that the key checks let through, not a divergence
+  const Particles& p = sim.particles();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (!(std::isfinite(p.rho[i]) && p.rho[i] > 0.0 && std::isfinite(p.x[i]) &&
+          std::isfinite(p.y[i]) && std::isfinite(p.u[i]) && std::isfinite(p.v[i]))) {
+      char buf[200];
+      std::snprintf(buf, sizeof buf, "particle %u at t = 0 has x = %.3g, y = %.3g, rho = %.3g",
+                    static_cast<unsigned>(p.id[i]), p.x[i], p.y[i], p.rho[i]);
+      throw InputError("fluid.rho0, fluid.c0, fluid.g, tank.fill_height: the initial state is "
+                       "not finite: " + std::string(buf));
+    }
+  }
+  if (!std::isfinite(sim.E_M_plus_C()) || !std::isfinite(dt)) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "E_M + E_C = %.3g J/m, the first step %.3g s",
+                  sim.E_M_plus_C(), dt);
+    throw InputError("fluid.rho0, fluid.c0, fluid.g, tank: the energies at t = 0 are not "
+                     "finite: " + std::string(buf));
+  }
   const double t_end = sim.config().time.periods * sim.period();
   const double steps = (t_end - sim.time()) / dt;
   constexpr double kMaxSteps = 1e9;
@@ -417,6 +437,7 @@ int run_case(const Case& c, std::uint64_t seed, const RunOptions& opt, json* sum
   std::error_code exists_ec;
   const bool had_checkpoint = fs::exists(ckpt, exists_ec);
   if (!had_checkpoint) check_first_step(sim);
+  check_report_files(opt.out_dir, {"run.json", "series.csv", "tank_motion.csv"});
   ensure_directory(opt.out_dir);
 
   RunCursor cursor;
@@ -424,6 +445,25 @@ int run_case(const Case& c, std::uint64_t seed, const RunOptions& opt, json* sum
   std::string why;
   const CheckpointMatch match = read_checkpoint(ckpt, c, seed, sim, cursor, segments, &why);
   const bool resumed = match == CheckpointMatch::Resumed;
+  if (resumed) {
+    // a checkpoint that cannot be continued as asked is refused before anything is said or
+    // made (the VTK folder)
+    if (cursor.series.names != sim.series_names())
+      throw InputError(ckpt + ": its series has other columns than this program writes; "
+                              "delete it to start the run afresh");
+    const double vtk_interval = opt.vtk_every_periods > 0 ? opt.vtk_every_periods * sim.period()
+                                                          : 0.0;
+    if (cursor.vtk_interval != vtk_interval) {
+      const auto every = [&](double interval) {
+        char buf[64];
+        std::snprintf(buf, sizeof buf, "--vtk-every %.6g", interval / sim.period());
+        return interval > 0 ? std::string(buf) : std::string("no --vtk-every");
+      };
+      throw InputError(ckpt + ": written with " + every(cursor.vtk_interval) + ", asked for " +
+                       every(vtk_interval) + "; the snapshot times set the time steps: continue "
+                       "with the same option or delete the checkpoint");
+    }
+  }
   if (!opt.quiet) {
     if (resumed) {
       std::fprintf(stderr, "%s: continuing %s from t/T = %.4f (step %ld)\n", opt.label.c_str(),
@@ -451,18 +491,7 @@ int run_case(const Case& c, std::uint64_t seed, const RunOptions& opt, json* sum
     control.vtk_interval = opt.vtk_every_periods * sim.period();
     control.vtk = [&](const Simulation& s) { vtk->write(s); };
   }
-  if (resumed) {
-    if (cursor.series.names != sim.series_names())
-      throw InputError(ckpt + ": its series has other columns than this program writes; "
-                              "delete it to start the run afresh");
-    if (cursor.vtk_interval != control.vtk_interval) {
-      throw InputError(ckpt + ": written with --vtk-every " +
-                       std::to_string(cursor.vtk_interval / sim.period()) +
-                       " periods, which sets the time steps; continue with the same --vtk-every "
-                       "or delete the checkpoint");
-    }
-    control.resume = &cursor;
-  }
+  if (resumed) control.resume = &cursor;
   if (!resumed && had_checkpoint) check_first_step(sim);
   // From here on OUT holds no run.json until this run's: an earlier report there (a
   // shorter run being extended, another run) must not pass for this run while it is going.

@@ -1,9 +1,13 @@
 #include "atomic_file.hpp"
 
+#include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 
 #include "errors.hpp"
@@ -13,10 +17,61 @@ namespace {
 
 std::string temp_name(const std::string& path) {
   static std::atomic<unsigned> counter{0};
-  return path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
+  return path + ".tmp." + host_tag() + "." + std::to_string(::getpid()) + "." +
+         std::to_string(counter++);
+}
+
+bool all_digits(const std::string& s) {
+  return !s.empty() && s.size() <= 9 &&
+         std::all_of(s.begin(), s.end(), [](char ch) { return ch >= '0' && ch <= '9'; });
+}
+
+/// The process id in a temp or probe file name of this machine, else 0: NAME.tmp.HOST.PID.N,
+/// NAME.tmp.PID.N (the older form), .slosh-probe.HOST.PID or .slosh-probe.PID.
+long own_machine_pid(const std::string& name) {
+  std::string rest;  // HOST.PID, or PID
+  if (name.rfind(".slosh-probe.", 0) == 0) {
+    rest = name.substr(13);
+  } else {
+    const std::size_t tmp = name.rfind(".tmp.");
+    const std::size_t last = name.rfind('.');
+    if (tmp == std::string::npos || last <= tmp + 4 || !all_digits(name.substr(last + 1)))
+      return 0;
+    rest = name.substr(tmp + 5, last - tmp - 5);
+  }
+  const std::size_t dot = rest.rfind('.');
+  const std::string pid = dot == std::string::npos ? rest : rest.substr(dot + 1);
+  if (dot != std::string::npos && rest.substr(0, dot) != host_tag()) return 0;
+  return all_digits(pid) ? std::stol(pid) : 0;
 }
 
 }  // namespace
+
+const std::string& host_tag() {
+  static const std::string tag = [] {
+    char buf[256] = {};
+    if (::gethostname(buf, sizeof buf - 1) != 0 || buf[0] == '\0') return std::string("localhost");
+    std::string h(buf);
+    for (char& ch : h) {  // a file name part: no separators
+      if (ch == '/' || ch == '\\' || static_cast<unsigned char>(ch) < 0x20) ch = '_';
+    }
+    return h;
+  }();
+  return tag;
+}
+
+void remove_stale_temporaries(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::directory_iterator it(dir, ec), end;
+  for (; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    const long pid = own_machine_pid(name);
+    if (pid <= 0 || pid == ::getpid()) continue;
+    if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // alive, or not ours
+    std::error_code rm;
+    std::filesystem::remove(it->path(), rm);
+  }
+}
 
 void write_text_atomic(const std::string& path, const std::string& content) {
   write_file_atomic(path, [&](std::ostream& out) {

@@ -7,8 +7,9 @@
 
 namespace slosh {
 
-/// Writes `content` to `path` atomically: a temp file in the same directory (unique per
-/// process and call, since MPI ranks share directories), then rename. Readers see the old
+/// Writes `content` to `path` atomically: a temp file in the same directory,
+/// PATH.tmp.HOST.PID.N (unique per machine, process and call, since MPI ranks share
+/// directories), then rename. Readers see the old
 /// file or the new one, never a partial one (no fsync). Throws InputError naming the path
 /// when it cannot be written.
 void write_text_atomic(const std::string& path, const std::string& content);
@@ -17,5 +18,15 @@ void write_text_atomic(const std::string& path, const std::string& content);
 /// binary files that should not be built in memory first). If `write` throws, the temp file
 /// is removed and the exception passes on; `path` is left as it was.
 void write_file_atomic(const std::string& path, const std::function<void(std::ostream&)>& write);
+
+/// This machine's name as the temp files carry it (gethostname; "localhost" if unknown).
+const std::string& host_tag();
+
+/// Removes, from directory `dir` (not below it), the temp files of write_file_atomic and the
+/// probe files of ensure_directory (.slosh-probe.HOST.PID) that a killed process of this
+/// machine left: those whose HOST is this machine's and whose PID is no longer alive (files
+/// of the names before HOST was added, PATH.tmp.PID.N, count as this machine's). Files of
+/// live processes and of other machines stay. Errors are ignored (a cleanup, not a check).
+void remove_stale_temporaries(const std::string& dir);
 
 }  // namespace slosh

@@ -149,6 +149,10 @@ FileLaw::FileLaw(const std::string& path) : impl_(std::make_unique<Impl>()) {
   if (!std::getline(in, line)) fail_at(path, 1, "empty file, expected a header row 't,y[,v,a]'");
   std::string_view header = line;
   if (header.starts_with("\xEF\xBB\xBF")) header.remove_prefix(3);  // UTF-8 byte-order mark
+  if (const auto cr = header.find('\r'); cr != header.npos && cr + 1 < header.size()) {
+    fail_at(path, 1, "carriage returns without line feeds (classic Mac line endings); save the "
+                     "file with LF or CRLF line endings");
+  }
   std::vector<std::string> names;  // copies: `line` is reused for the data rows
   for (const std::string_view name : split_cells(header)) names.emplace_back(name);
   std::size_t col_t = names.size(), col_y = names.size();

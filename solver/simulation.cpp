@@ -907,6 +907,33 @@ RunResult Simulation::run(const RunControl& control) {
       const Energies e = particle_energies(p_, phys_.rho0, phys_.c0, phys_.g);
       ++cur.checked_steps;
       const double r = std::max(std::fabs(residual(e)), std::fabs(residual_system(e))) / dE_;
+      if (!std::isfinite(r)) {
+        // finite particles (check_state) but energies past double's range: a divergence, not
+        // a failed balance
+        std::ostringstream os;
+        os.precision(6);
+        // the particle of the largest kinetic and potential energy m (|u|^2 / 2 + g y)
+        std::size_t k = 0;
+        double largest = -1.0;
+        for (std::size_t i = 0; i < p_.size(); ++i) {
+          const double ei = p_.m[i] * (0.5 * (p_.u[i] * p_.u[i] + p_.v[i] * p_.v[i]) +
+                                       phys_.g * std::fabs(p_.y[i]));
+          if (!(ei <= largest)) {
+            largest = ei;
+            k = i;
+            if (!std::isfinite(ei)) break;
+          }
+        }
+        os << "diverged at step " << steps_ << ", t = " << t_
+           << " s: the energy balance is not finite (E_K = " << e.E_K << ", E_P = " << e.E_P
+           << ", E_C = " << e.E_C << ", E_diss = " << I_.E_diss() << " J/m)";
+        if (p_.size() > 0) {
+          os << "; the most energetic particle is " << p_.id[k] << " (x = " << p_.x[k]
+             << ", y = " << p_.y[k] << ", u = " << p_.u[k] << ", v = " << p_.v[k]
+             << ", rho = " << p_.rho[k] << ", m = " << p_.m[k] << ")";
+        }
+        throw DivergenceError(os.str());
+      }
       if (!(r <= cur.max_abs_residual_over_dE)) cur.max_abs_residual_over_dE = r;
       if (!(r <= res.tolerance)) {
         res.status = RunStatus::BalanceFailed;

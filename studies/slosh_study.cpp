@@ -351,12 +351,13 @@ Resolved resolve(const SimOptions& o) {
                      fixed(r.c.time.periods / r.run.vtk_every_periods, 3) +
                      " snapshots; at most 1e+04 (a file each): give a larger interval");
   }
-  // each level's first step, before anything is written (run_case checks it too, but after
-  // an ensemble or a study has made its folders)
-  for (int N : r.N) {
-    slosh::Case level = r.c;
-    level.numerics.N = N;
-    slosh::Simulation sim(level, level.ensemble.seed);
+  // the first step and the state at t = 0, before anything is written (run_case checks them
+  // too, but after an ensemble or a study has made its folders): on the finest level, whose
+  // steps are the most (every limit of the step shrinks with dr)
+  {
+    slosh::Case finest = r.c;
+    finest.numerics.N = r.N.back();
+    slosh::Simulation sim(finest, finest.ensemble.seed);
     slosh::check_first_step(sim);
   }
   r.run.quiet = o.quiet || !slosh::mpi_is_root();
@@ -431,7 +432,7 @@ void say(const std::string& line) {
 }
 
 void complain(const std::string& line) {
-  if (slosh::mpi_is_root()) std::cerr << "slosh-study: " << line << std::endl;
+  if (slosh::mpi_is_root()) std::cerr << "slosh-study: " << slosh::escaped(line) << std::endl;
 }
 
 int command_run(const SimOptions& o) {
@@ -782,14 +783,17 @@ int main(int argc, char** argv) {
   try {
     return dispatch(argc, argv);
   } catch (const InputError& e) {
-    if (mpi.rank == 0) std::cerr << "slosh-study: error: " << e.what() << std::endl;
+    // one line whatever the input echoed in it (escaped: control characters, length)
+    if (mpi.rank == 0) std::cerr << "slosh-study: error: " << slosh::escaped(e.what()) << std::endl;
     return 2;
   } catch (const slosh::InterruptedError& e) {
     // the progress line, where one was drawn, has been ended by its destructor
-    if (mpi.rank == 0) std::cerr << "slosh-study: " << e.what() << std::endl;
+    if (mpi.rank == 0) std::cerr << "slosh-study: " << slosh::escaped(e.what()) << std::endl;
     return 128 + e.signal;
   } catch (const std::exception& e) {  // not expected; still one line and a defined code
-    if (mpi.rank == 0) std::cerr << "slosh-study: error: internal: " << e.what() << std::endl;
+    if (mpi.rank == 0) {
+      std::cerr << "slosh-study: error: internal: " << slosh::escaped(e.what()) << std::endl;
+    }
     return 2;
   }
 }

@@ -549,5 +549,41 @@ TEST(StudiesCaseFiles, EqualTheBuiltins) {
   }
 }
 
+// Text echoed in a one-line message: control characters escaped, long text cut at a character
+// boundary with the count of what was left out.
+TEST(Escaped, KeepsAMessageOnOneLine) {
+  EXPECT_EQ(escaped("a\nb\tc\x1b[31m\x7f"), "a\\nb\\tc\\x1b[31m\\x7f");
+  EXPECT_EQ(escaped("plain \xc3\xbc"), "plain \xc3\xbc");  // UTF-8 passes
+  EXPECT_EQ(escaped(std::string(10, 'x'), 4), "xxxx ... (6 more bytes)");
+  // "ab" + u-umlaut (2 bytes): a cut after 3 bytes would split the character
+  EXPECT_EQ(escaped("ab\xc3\xbc", 3), "ab ... (2 more bytes)");
+}
+
+// The case's name and fluid.name: characters, not bytes, are counted; C1 controls, the
+// bidirectional overrides and invalid UTF-8 are refused, and the message shows them escaped.
+TEST(CaseLabels, CountCharactersAndRefuseInvisibleControls) {
+  Case c = builtin_case("water-forced");
+  std::string u150;
+  for (int i = 0; i < 150; ++i) u150 += "\xc3\xbc";  // 150 characters, 300 bytes
+  c.name = u150;
+  EXPECT_NO_THROW(validate_case(c));
+  c.name = u150 + std::string(51, 'x');
+  expect_input_error([&] { validate_case(c); }, {"name: at most 200 characters", "got 201"});
+  for (const std::string bad : {"a\xc2\x85" "b", "a\xe2\x80\xae" "b", "a\xff" "b", "a\x1b[1m"}) {
+    c.name = bad;
+    try {
+      validate_case(c);
+      ADD_FAILURE() << "accepted " << escaped(bad);
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      EXPECT_EQ(what.rfind("name: ", 0), 0u) << what;
+      EXPECT_EQ(what.find('\x1b'), std::string::npos) << escaped(what);
+    }
+  }
+  c = builtin_case("water-forced");
+  c.fluid.name = std::string(201, 'w');
+  expect_input_error([&] { validate_case(c); }, {"fluid.name: at most 200 characters"});
+}
+
 }  // namespace
 }  // namespace slosh

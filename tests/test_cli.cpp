@@ -17,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include "atomic_file.hpp"
+
 #ifndef SLOSH_STUDY_EXE
 #error "SLOSH_STUDY_EXE must be defined (path of the slosh-study executable)"
 #endif
@@ -115,6 +117,8 @@ TEST_F(CliTest, BadInputExitsTwoWithAMessageAndLeavesReportsAlone) {
     std::ofstream(tmp_ / "duplicate_key.json") << "{\"fluid\": {\"rho0\": 1000, \"rho0\": 500}}";
     // 100 000 levels: read in full, such a file once took all the memory
     std::ofstream(tmp_ / "deep.json") << std::string(100000, '[') << std::string(100000, ']');
+    // a case without "name" is named after its file, here too long to name a folder
+    std::ofstream(tmp_ / (std::string(230, 'e') + ".json")) << "{}";
   }
   // An earlier report in the output directory must survive every failing invocation.
   fs::create_directories(tmp_ / "out");
@@ -177,6 +181,21 @@ TEST_F(CliTest, BadInputExitsTwoWithAMessageAndLeavesReportsAlone) {
       {"run water-forced --N 8 --periods 0.05 --set numerics.cfl=1e-300" + out, "numerics.cfl"},
       {"run hydrostatic --periods 1 --set time.output_interval=1e-9" + out, "time.output_interval"},
       {"run hydrostatic --periods 1 --vtk-every 1e-7" + out, "--vtk-every"},
+      // the file name is to blame, not the option applied last
+      {"run " + std::string(230, 'e') + ".json --periods 0.1" + out, "give \"name\" in the file"},
+      // input echoed in the message stays on its line
+      {"run water-forced --set 'name=a\nb'" + out, "name: no control characters"},
+      {"run water-forced --set 'fluid.name=" + std::string(201, 'x') + "'" + out, "fluid.name"},
+      // outside the model: the liquid at rest compressed past 1.1 rho0, energies near overflow
+      {"run water-forced --set fluid.c0=1e-3" + out, "fluid.c0"},
+      {"run water-forced --set tank.D=2e6 --set tank.L=1e6 --set tank.fill_height=1e6" + out,
+       "fluid.c0"},
+      {"run water-forced --set fluid.rho0=1e300" + out, "fluid.rho0"},
+      {"run taylor-green --set fluid.g=9.81" + out, "fluid.g"},
+      {"run taylor-green --set motion.law=coupled" + out, "motion.law"},
+      {"run water-forced --set numerics.implicit_tolerance=1e-300" + out,
+       "numerics.implicit_tolerance"},
+      {"run water-forced --set 'fluid={\"mu\": 1, \"mu\": 2}'" + out, "fluid.mu: given twice"},
       {"show no-such-case", "no-such-case"},
       {"", "command"},
   };
@@ -632,6 +651,45 @@ TEST_F(CliTest, RepeatedSignalWithinASecondIsOneRequest) {
   EXPECT_FALSE(fs::exists(tmp_ / "t" / "run.json"));
 }
 
+// What a killed run left half-written (temp files of its atomic writes, the folder probe) is
+// removed by the next run in that folder: this machine's files of dead processes only.
+TEST_F(CliTest, KilledRunsTemporaryFilesAreRemovedByTheNextRun) {
+  const pid_t child = ::fork();
+  if (child == 0) ::_exit(0);
+  ASSERT_GT(child, 0);
+  ::waitpid(child, nullptr, 0);  // a process id that is no longer alive
+  const std::string dead = std::to_string(child), live = std::to_string(::getpid());
+  const std::string host = slosh::host_tag();
+  const fs::path out = tmp_ / "k";
+  fs::create_directories(out);
+  const std::vector<std::string> stale = {"checkpoint.bin.tmp." + host + "." + dead + ".0",
+                                          "series.csv.tmp." + dead + ".3",  // the older form
+                                          ".slosh-probe." + host + "." + dead};
+  const std::vector<std::string> kept = {"run.json.tmp." + host + "." + live + ".0",
+                                         "run.json.tmp.elsewhere." + dead + ".0",
+                                         "notes.tmp.txt"};
+  for (const auto& name : stale) std::ofstream(out / name) << "half";
+  for (const auto& name : kept) std::ofstream(out / name) << "half";
+  ASSERT_EQ(run(kTinyRun + " --out k").code, 0);
+  for (const auto& name : stale) EXPECT_FALSE(fs::exists(out / name)) << name;
+  for (const auto& name : kept) EXPECT_TRUE(fs::exists(out / name)) << name;
+  EXPECT_TRUE(fs::exists(out / "run.json"));
+}
+
+// A report name taken by a directory is refused before the run, not after it.
+TEST_F(CliTest, ReportNameTakenByADirectoryIsRefusedUpFront) {
+  fs::create_directories(tmp_ / "d" / "run.json");
+  const Result r = run(kTinyRun + " --out d");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("run.json: not a regular file (a directory)"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(tmp_ / "d" / "checkpoint.bin"));  // nothing ran
+  fs::create_directories(tmp_ / "e" / "ensemble.json");
+  const Result e = run(kTinyEnsemble + " --out e");
+  EXPECT_EQ(e.code, 2);
+  EXPECT_NE(e.err.find("ensemble.json: not a regular file"), std::string::npos) << e.err;
+  EXPECT_FALSE(fs::exists(tmp_ / "e" / "members"));
+}
+
 TEST_F(CliTest, ContinuingNeedsTheSameSnapshotInterval) {
   // VTK snapshot times cap the time steps, so a checkpoint continues only with its interval
   const std::string args = "run water-forced --N 8 --threads 1 --quiet --vtk-every 0.05";
@@ -645,6 +703,16 @@ TEST_F(CliTest, ContinuingNeedsTheSameSnapshotInterval) {
   const std::string pvd = slurp(tmp_ / "v" / "vtk" / "run.pvd");
   EXPECT_NE(pvd.find("snapshot_00004.vtu"), std::string::npos) << pvd;  // 0, 0.05, ..., 0.2
   EXPECT_EQ(pvd.find("snapshot_00005.vtu"), std::string::npos) << pvd;
+  // the other way round, without --quiet: one line saying both, and no VTK folder made
+  const std::string plain = "run water-forced --N 8 --threads 1 --out w";
+  ASSERT_EQ(run(plain + " --quiet --periods 0.1").code, 0);
+  const Result asked = run(plain + " --periods 0.2 --vtk-every 0.05");
+  EXPECT_EQ(asked.code, 2);
+  EXPECT_EQ(std::count(asked.err.begin(), asked.err.end(), '\n'), 1) << asked.err;
+  EXPECT_NE(asked.err.find("written with no --vtk-every, asked for --vtk-every 0.05"),
+            std::string::npos)
+      << asked.err;
+  EXPECT_FALSE(fs::exists(tmp_ / "w" / "vtk"));
 }
 
 TEST_F(CliTest, ReportRunsTheScriptAndMapsItsFailures) {

@@ -288,6 +288,9 @@ TEST_F(MotionFileLaw, RejectsMissingColumns) {
   expect_file_error(write_file("dup_col.csv", "t,y,y\n0,0,0\n1,0,0\n2,0,0\n3,0,0\n"), 1,
                     "duplicate column 'y'");
   expect_file_error(write_file("empty.csv", ""), 1, "header");
+  // carriage returns alone end no line: the whole file would read as one header
+  expect_file_error(write_file("cr_only.csv", "t,y\r0,0\r1,0\r2,0\r3,0\r"), 1,
+                    "carriage returns without line feeds");
 }
 
 TEST_F(MotionFileLaw, RejectsTooFewRows) {
