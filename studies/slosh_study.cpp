@@ -265,7 +265,29 @@ void check_motion(const slosh::Case& c) {
   }
 }
 
+/// An option followed by another option instead of its value ("--N --out X" gives --N the
+/// value "--out", and CLI11 then blames X): named here, before the value is read as a number.
+void check_option_values(const SimOptions& o) {
+  const std::pair<const char*, const std::string*> values[] = {
+      {"--N", &o.N},           {"--reps", &o.reps},   {"--seed", &o.seed},
+      {"--periods", &o.periods}, {"--threads", &o.threads}, {"--out", &o.out},
+      {"--vtk-every", &o.vtk_every}, {"--preset", &o.preset},
+      {"--checkpoint-every", &o.checkpoint_every}};
+  for (const auto& [option, value] : values) {
+    if (value->size() > 2 && value->rfind("--", 0) == 0) {
+      throw InputError(std::string(option) + ": expected a value, got the option '" + *value +
+                       "' (a folder of that name: ./" + *value + ")");
+    }
+  }
+  for (const std::string& s : o.sets) {
+    if (s.rfind("--", 0) == 0) {
+      throw InputError("--set: expected key.path=value, got the option '" + s + "'");
+    }
+  }
+}
+
 Resolved resolve(const SimOptions& o) {
+  check_option_values(o);
   Resolved r;
   const slosh::StudyPreset* preset = nullptr;
   std::string case_name = o.case_name;
@@ -745,6 +767,15 @@ int dispatch(int argc, char** argv) {
     }
     std::string where =
         app.get_subcommands().empty() ? "" : app.get_subcommands().front()->get_name() + ": ";
+    // an option that took the next option as its value makes CLI11 blame what follows
+    if (!app.get_subcommands().empty() && app.get_subcommands().front() != report &&
+        app.get_subcommands().front() != show) {
+      try {
+        check_option_values(sim);
+      } catch (const InputError& named) {
+        throw InputError(where + named.what());
+      }
+    }
     throw InputError(where + e.what());
   }
   for (CLI::App* sub : {run, ens, conv, report, show}) {

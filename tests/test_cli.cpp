@@ -162,6 +162,9 @@ TEST_F(CliTest, BadInputExitsTwoWithAMessageAndLeavesReportsAlone) {
       {"convergence hydrostatic --N ''" + out, "--N"},
       {"convergence hydrostatic --N 12,10,8" + out, "strictly increasing"},
       {"run hydrostatic --out ''", "--out"},
+      // an option where a value should be: the option without its value is named
+      {"run hydrostatic --N --out out", "--N: expected a value, got the option '--out'"},
+      {"ensemble hydrostatic --periods --reps 2 --out out", "--periods: expected a value"},
       {"run '' --out out", "CASE"},
       // geometry that no particle set fits: refused before anything runs
       {"run water-forced --set tank.meniscus_height=0.1" + out, "tank.meniscus_height"},
