@@ -580,24 +580,31 @@ void apply_set(Case& c, const std::string& assignment) {
   json value;
   bool parsed = true;
   std::string duplicate;
-  try {
-    value = json::parse(raw, duplicate_key_finder(duplicate));
-  } catch (const TooDeep&) {
-    throw InputError("--set " + key + ": the value is nested deeper than " +
-                     std::to_string(kMaxCaseDepth) + " levels");
-  } catch (const json::out_of_range&) {  // a number past double's range (1e400)
-    if (!is_string_field(key)) {
-      throw InputError("--set " + assignment + ": " + key + ": number out of range of a double");
+  // a string key takes its text as it is, unless given as a JSON string ("...")
+  const bool string_key = is_string_field(key);
+  if (string_key && (raw.empty() || raw.front() != '"')) {
+    parsed = false;
+  } else {
+    try {
+      value = json::parse(raw, duplicate_key_finder(duplicate));
+    } catch (const TooDeep&) {
+      throw InputError("--set " + key + ": the value is nested deeper than " +
+                       std::to_string(kMaxCaseDepth) + " levels");
+    } catch (const json::out_of_range&) {  // a number past double's range (1e400)
+      if (!string_key) {
+        throw InputError("--set " + assignment + ": " + key +
+                         ": number out of range of a double");
+      }
+      parsed = false;
+    } catch (const json::exception&) {
+      parsed = false;
     }
-    parsed = false;
-  } catch (const json::exception&) {
-    parsed = false;
   }
   if (parsed && !duplicate.empty()) {
     throw InputError("--set " + key + ": " + key + "." + duplicate +
                      ": given twice in one object (JSON keys must be unique)");
   }
-  if (!parsed || (is_string_field(key) && !value.is_string())) value = raw;
+  if (!parsed || (string_key && !value.is_string())) value = raw;
 
   Case updated = c;  // c stays untouched when the assignment is rejected
   apply_path(updated, key, value, Context{key, true});
@@ -609,13 +616,20 @@ void apply_set(Case& c, const std::string& assignment) {
   c = std::move(updated);
 }
 
-/// A label of the reports, `key` naming it in the messages: non-empty UTF-8 of at most 200
-/// characters, without control characters (C0, DEL, C1, and the bidirectional overrides and
-/// isolates, which reorder the text a terminal shows around them) or, where `path_part` (the
-/// case's name, which names the default output folder out/COMMAND-NAME), '/' and '\\'.
-void validate_label(const std::string& key, const std::string& value, bool path_part) {
-  const std::string why = path_part ? " (it names the default output folder out/COMMAND-NAME)"
-                                    : " (a label of the reports)";
+/// A text key of the case, `key` naming it in the messages: strict UTF-8 (the reports are JSON)
+/// without control characters (C0, DEL, C1, the line separators, and the bidirectional
+/// overrides and isolates, which reorder the text a terminal shows around them); at most 200
+/// characters (a file name: 4096). The case's name, which names the default output folder
+/// out/COMMAND-NAME, must also be non-empty and hold no '/' or '\\'.
+enum class TextKind { Name, Label, Path };
+
+void validate_label(const std::string& key, const std::string& value, TextKind kind) {
+  const bool path_part = kind == TextKind::Name;
+  const std::size_t max_characters = kind == TextKind::Path ? 4096 : 200;  // PATH_MAX
+  const std::string why = kind == TextKind::Name
+                              ? " (it names the default output folder out/COMMAND-NAME)"
+                          : kind == TextKind::Label ? " (a label of the reports)"
+                                                    : " (a file name, written into the reports)";
   const auto refuse = [&](const std::string& what) {
     throw InputError(key + ": " + what + why + ", got \"" + escaped(value, 240) + "\"");
   };
@@ -632,17 +646,24 @@ void validate_label(const std::string& key, const std::string& value, bool path_
       if ((cont >> 6) != 0x2) refuse("not valid UTF-8");
       cp = (cp << 6) | (cont & 0x3f);
     }
+    // strict UTF-8 (as the JSON reports are written): no overlong form, no surrogate, nothing
+    // past U+10FFFF
+    constexpr std::uint32_t kShortest[] = {0, 0, 0x80, 0x800, 0x10000};
+    if (cp < kShortest[len] || (cp >= 0xd800 && cp <= 0xdfff) || cp > 0x10ffff) {
+      refuse("not valid UTF-8");
+    }
     if (path_part && (b == '/' || b == '\\')) refuse("no '/' or '\\'");
-    if (cp < 0x20 || (cp >= 0x7f && cp <= 0x9f) || (cp >= 0x202a && cp <= 0x202e) ||
-        (cp >= 0x2066 && cp <= 0x2069)) {
+    // C0, DEL, C1, the line and paragraph separators, the bidirectional overrides, isolates
+    if (cp < 0x20 || (cp >= 0x7f && cp <= 0x9f) || cp == 0x2028 || cp == 0x2029 ||
+        (cp >= 0x202a && cp <= 0x202e) || (cp >= 0x2066 && cp <= 0x2069)) {
       refuse("no control characters");
     }
     ++characters;
     i += len;
   }
-  if (characters > 200) {
-    throw InputError(key + ": at most 200 characters" + why + ", got " +
-                     std::to_string(characters));
+  if (characters > max_characters) {
+    throw InputError(key + ": at most " + std::to_string(max_characters) + " characters" + why +
+                     ", got " + std::to_string(characters));
   }
 }
 
@@ -654,8 +675,9 @@ std::string sig3(double x) {
 }
 
 void validate_case(const Case& c) {
-  validate_label("name", c.name, true);
-  validate_label("fluid.name", c.fluid.name, false);
+  validate_label("name", c.name, TextKind::Name);
+  validate_label("fluid.name", c.fluid.name, TextKind::Label);
+  validate_label("motion.file", c.motion.file, TextKind::Path);
   visit_fields(c, [](const char* g, const char* k, const auto& field) {
     if constexpr (std::is_same_v<std::remove_cvref_t<decltype(field)>, double>) {
       require(std::isfinite(field), std::string(g) + "." + k, "finite", field);
@@ -680,8 +702,8 @@ void validate_case(const Case& c) {
           "> 0 and < 90", t.meniscus_angle_deg);
 
   const auto& f = c.fluid;
-  // the densest liquid metal, mercury, is 13 534 kg/m^3; past 1e5 the energies of a tank of
-  // centimetres come near double's range
+  // the densest liquid at room temperature, mercury, is 13 534 kg/m^3: far past 1e5 the
+  // products of densities in the pair terms overflow (1e300 gives a non-finite balance)
   require(f.rho0 > 0 && f.rho0 <= 1e5, "fluid.rho0", "> 0 and <= 1e5", f.rho0);
   require(f.mu >= 0, "fluid.mu", ">= 0", f.mu);
   require(f.c0 > 0, "fluid.c0", "> 0", f.c0);
@@ -692,12 +714,12 @@ void validate_case(const Case& c) {
   } else {
     // weak compressibility: p = c0^2 (rho - rho0) compresses the liquid at rest to
     // rho0 exp(g H / c0^2) at the bottom; the model assumes a density within about 1 % of rho0
-    // (c0 >= 10 sqrt(g H), Monaghan 1994), and past 10 % (c0 < 3.2 sqrt(g H)) the liquid at
+    // (c0 >= 10 sqrt(g H), Monaghan 1994), and past 10 % (c0 < 3.24 sqrt(g H)) the liquid at
     // rest is already a compressed gas (a tiny c0, or a tank of kilometres)
     const double ln_1_1 = std::log(1.1);
     const double gH = f.g * t.fill_height;
     require(gH <= ln_1_1 * f.c0 * f.c0, "fluid.c0",
-            ">= 3.2 sqrt(fluid.g tank.fill_height) = " + sig3(std::sqrt(gH / ln_1_1)) +
+            ">= sqrt(fluid.g tank.fill_height / ln 1.1) = " + sig3(std::sqrt(gH / ln_1_1)) +
                 " m/s (at rest the density at the bottom, rho0 exp(g H / c0^2), at most "
                 "1.1 rho0; weakly compressible: c0 >= 10 sqrt(g H))",
             f.c0);
@@ -839,7 +861,15 @@ Case builtin_case(const std::string& name) {
   throw InputError("unknown built-in case '" + name + "' (built-ins: " + builtin_list() + ")");
 }
 
-Case load_case(const std::string& name_or_path) {
+std::optional<std::string> name_in_sets(const std::vector<std::string>& sets) {
+  std::optional<std::string> found;
+  for (const std::string& s : sets) {
+    if (s.rfind("name=", 0) == 0) found = s.substr(5);
+  }
+  return found;
+}
+
+Case load_case(const std::string& name_or_path, const std::optional<std::string>& name_given) {
   namespace fs = std::filesystem;
   if (name_or_path.empty()) {
     throw InputError("case: empty name (built-ins: " + builtin_list() + ")");
@@ -874,14 +904,21 @@ Case load_case(const std::string& name_or_path) {
                      "applies would depend on the reader)");
   }
   Case c = case_from_json(j, path);
-  if (!j.is_object() || !j.contains("name")) {
+  if ((!j.is_object() || !j.contains("name")) && name_given) {
+    try {
+      validate_label("name", *name_given, TextKind::Name);
+    } catch (const InputError& e) {
+      throw InputError("--set name=" + escaped(*name_given, 240) + ": " + e.what());
+    }
+    c.name = *name_given;
+  } else if (!j.is_object() || !j.contains("name")) {
     c.name = fs::path(path).stem().string();
     try {
-      validate_label("name", c.name, true);
+      validate_label("name", c.name, TextKind::Name);
     } catch (const InputError& e) {
       throw InputError(escaped(path, 240) + ": the case's name is its file name without "
                        "\".json\", which cannot serve: " + e.what() +
-                       "; give \"name\" in the file");
+                       "; give \"name\" in the file or --set name=...");
     }
   }
   // a recorded motion named by a relative path is the case file's neighbour: resolved against

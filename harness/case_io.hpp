@@ -2,6 +2,7 @@
 // messages name the key path (e.g. "numerics.N: must be >= 4, got 0").
 #pragma once
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,7 +30,13 @@ std::vector<std::string> builtin_case_names();
 /// Throws InputError for an unknown name.
 Case builtin_case(const std::string& name);
 
-/// A built-in name or the path of a case JSON file.
-Case load_case(const std::string& name_or_path);
+/// A built-in name or the path of a case JSON file. A file without "name" is named after the
+/// file (its name without .json), or `name_given` where given (the name a --set will assign:
+/// a file name that cannot name a case is then no error).
+Case load_case(const std::string& name_or_path,
+               const std::optional<std::string>& name_given = std::nullopt);
+
+/// The value of the last "name=VALUE" among --set assignments, if any.
+std::optional<std::string> name_in_sets(const std::vector<std::string>& sets);
 
 }  // namespace slosh

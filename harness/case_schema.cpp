@@ -53,7 +53,7 @@ std::vector<CaseKeySpec> make_specs() {
        "reference density rho0 (the densest liquid, mercury, is 13 534)"},
       {"fluid.mu", "Pa s", ge(0), any, "", {}, "", "dynamic viscosity mu"},
       {"fluid.c0", "m/s", any, any,
-       "> 0; >= 3.2 sqrt(g H) (g H = 0: any c0 > 0): at rest the density at the bottom, "
+       "> 0; >= sqrt(g H / ln 1.1) = 3.24 sqrt(g H): at rest the density at the bottom, "
        "rho0 exp(g H / c0^2), at most 1.1 rho0", {}, "",
        "artificial speed of sound; p = c0^2 (rho - rho0); weakly compressible: c0 >= 10 "
        "sqrt(g H) and 10 U_max (Monaghan 1994)"},

@@ -127,6 +127,8 @@ int run_convergence(const Case& c, const std::vector<int>& N_list, int reps,
                     const RunOptions& opt) {
   const auto start = std::chrono::steady_clock::now();
   check_report_files(opt.out_dir, {"convergence.json", "report.html"});
+  for (int N : N_list) check_report_files((fs::path(opt.out_dir) / level_dir(N)).string(),
+                                          {"ensemble.json"});
   ensure_directory(opt.out_dir);
   const fs::path out(opt.out_dir);
   std::vector<WorkItem> items;

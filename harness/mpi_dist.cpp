@@ -185,12 +185,13 @@ WorkOutcome run_work_items(const std::vector<WorkItem>& items, const RunOptions&
     try {
       run_case(items[i].c, items[i].seed, o, nullptr);
     } catch (const InterruptedError& e) {
-      std::fprintf(stderr, "slosh-study: rank %d: %s\n", rank, e.what());
+      std::fprintf(stderr, "slosh-study: rank %d: %s\n", rank, escaped(e.what()).c_str());
       signal = e.signal;
       break;
     } catch (const std::exception& e) {
       // Reported here, by the rank that saw it; the study then stops on every rank.
-      std::fprintf(stderr, "slosh-study: error (rank %d): %s\n", rank, e.what());
+      std::fprintf(stderr, "slosh-study: error (rank %d): %s\n", rank,
+                   escaped(e.what()).c_str());
       failed = 1;
       break;
     }

@@ -467,10 +467,10 @@ int run_case(const Case& c, std::uint64_t seed, const RunOptions& opt, json* sum
   if (!opt.quiet) {
     if (resumed) {
       std::fprintf(stderr, "%s: continuing %s from t/T = %.4f (step %ld)\n", opt.label.c_str(),
-                   ckpt.c_str(), sim.time() / sim.period(), sim.steps());
+                   escaped(ckpt).c_str(), sim.time() / sim.period(), sim.steps());
     } else if (match != CheckpointMatch::Absent) {
       std::fprintf(stderr, "%s: not continuing %s: %s; starting at t = 0\n", opt.label.c_str(),
-                   ckpt.c_str(), why.c_str());
+                   escaped(ckpt).c_str(), escaped(why).c_str());
     }
   }
   RunSegment segment;
@@ -526,7 +526,7 @@ int run_case(const Case& c, std::uint64_t seed, const RunOptions& opt, json* sum
         // a full disk must not cost the run itself: warn and go on without this checkpoint
         checkpoint_written = false;
         std::fprintf(stderr, "\n%s: warning: checkpoint not written: %s\n", opt.label.c_str(),
-                     e.what());
+                     escaped(e.what()).c_str());
       }
     };
   }

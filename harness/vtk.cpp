@@ -13,6 +13,7 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "atomic_file.hpp"
 #include "errors.hpp"
 
 namespace slosh {
@@ -74,28 +75,6 @@ void data_array(std::ostream& os, const char* type, const std::string& name, int
   os << " format=\"binary\">\n"
      << indent << "  " << binary_payload(values) << "\n"
      << indent << "</DataArray>\n";
-}
-
-// Writes `content` to `path` via a temp file in the same folder and a rename.
-void atomic_write(const std::string& path, const std::string& content) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw InputError(path + ": cannot open for writing");
-    f.write(content.data(), static_cast<std::streamsize>(content.size()));
-    f.flush();
-    if (!f) {
-      f.close();
-      std::remove(tmp.c_str());
-      throw InputError(path + ": write failed");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    throw InputError(path + ": cannot rename temp file: " + ec.message());
-  }
 }
 
 }  // namespace
@@ -207,7 +186,7 @@ void write_vtu(const std::string& path, const std::vector<double>& x, const std:
      << "    </Piece>\n"
      << "  </UnstructuredGrid>\n"
      << "</VTKFile>\n";
-  atomic_write(path, os.str());
+  write_text_atomic(path, os.str());
 }
 
 PvdWriter::PvdWriter(std::string pvd_path) : path_(std::move(pvd_path)) {}
@@ -226,7 +205,7 @@ void PvdWriter::write() const {
        << xml_escape(e.file) << "\"/>\n";
   os << "  </Collection>\n"
      << "</VTKFile>\n";
-  atomic_write(path_, os.str());
+  write_text_atomic(path_, os.str());
 }
 
 }  // namespace slosh

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cerrno>
 #include <cstdio>
 #include <filesystem>
@@ -26,16 +27,34 @@ bool all_digits(const std::string& s) {
          std::all_of(s.begin(), s.end(), [](char ch) { return ch >= '0' && ch <= '9'; });
 }
 
-/// The process id in a temp or probe file name of this machine, else 0: NAME.tmp.HOST.PID.N,
-/// NAME.tmp.PID.N (the older form), .slosh-probe.HOST.PID or .slosh-probe.PID.
+/// The files slosh writes through write_file_atomic (in a run, ensemble or study folder and
+/// its vtk/): only their temp files are ever removed, never a user's file of a similar name.
+bool slosh_output_name(const std::string& base) {
+  static const char* const names[] = {"run.json",      "series.csv",       "tank_motion.csv",
+                                      "checkpoint.bin", "ensemble.json",   "convergence.json",
+                                      "run.pvd"};
+  for (const char* n : names) {
+    if (base == n) return true;
+  }
+  // snapshot_NNNNN.vtu
+  return base.size() > 13 && base.rfind("snapshot_", 0) == 0 &&
+         base.compare(base.size() - 4, 4, ".vtu") == 0 &&
+         all_digits(base.substr(9, base.size() - 13));
+}
+
+/// The process id in the name of a temp file of a slosh output (OUTPUT.tmp.HOST.PID.N, or
+/// OUTPUT.tmp.PID.N as older builds named them) or of a folder probe (.slosh-probe.HOST.PID)
+/// written by this machine; 0 for any other name.
 long own_machine_pid(const std::string& name) {
   std::string rest;  // HOST.PID, or PID
   if (name.rfind(".slosh-probe.", 0) == 0) {
     rest = name.substr(13);
+    if (rest.find('.') == std::string::npos) return 0;  // the probe always names its host
   } else {
-    const std::size_t tmp = name.rfind(".tmp.");
+    const std::size_t tmp = name.find(".tmp.");
     const std::size_t last = name.rfind('.');
-    if (tmp == std::string::npos || last <= tmp + 4 || !all_digits(name.substr(last + 1)))
+    if (tmp == std::string::npos || last <= tmp + 4 || !all_digits(name.substr(last + 1)) ||
+        !slosh_output_name(name.substr(0, tmp)))
       return 0;
     rest = name.substr(tmp + 5, last - tmp - 5);
   }
@@ -61,15 +80,23 @@ const std::string& host_tag() {
 }
 
 void remove_stale_temporaries(const std::string& dir) {
+  namespace fs = std::filesystem;
+  // A temp file lives for the seconds its write takes; one older than this whose process is
+  // gone was left by a kill. The age also spares a live writer that this machine cannot see
+  // (another PID namespace under the same host name, a container).
+  constexpr auto kMinAge = std::chrono::minutes(5);
   std::error_code ec;
-  std::filesystem::directory_iterator it(dir, ec), end;
+  fs::directory_iterator it(dir, ec), end;
   for (; !ec && it != end; it.increment(ec)) {
     const std::string name = it->path().filename().string();
     const long pid = own_machine_pid(name);
     if (pid <= 0 || pid == ::getpid()) continue;
     if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // alive, or not ours
+    std::error_code age_ec;
+    const auto written = fs::last_write_time(it->path(), age_ec);
+    if (age_ec || fs::file_time_type::clock::now() - written < kMinAge) continue;
     std::error_code rm;
-    std::filesystem::remove(it->path(), rm);
+    fs::remove(it->path(), rm);
   }
 }
 

@@ -22,11 +22,12 @@ void write_file_atomic(const std::string& path, const std::function<void(std::os
 /// This machine's name as the temp files carry it (gethostname; "localhost" if unknown).
 const std::string& host_tag();
 
-/// Removes, from directory `dir` (not below it), the temp files of write_file_atomic and the
-/// probe files of ensure_directory (.slosh-probe.HOST.PID) that a killed process of this
-/// machine left: those whose HOST is this machine's and whose PID is no longer alive (files
-/// of the names before HOST was added, PATH.tmp.PID.N, count as this machine's). Files of
-/// live processes and of other machines stay. Errors are ignored (a cleanup, not a check).
+/// Removes, from directory `dir` (not below it), the temp files of slosh's outputs (run.json,
+/// series.csv, tank_motion.csv, checkpoint.bin, ensemble.json, convergence.json, run.pvd,
+/// snapshot_NNNNN.vtu) and the probe files of ensure_directory (.slosh-probe.HOST.PID) that a
+/// killed process of this machine left: HOST this machine's (older builds' OUTPUT.tmp.PID.N
+/// count as this machine's), PID no longer alive, and written over 5 minutes ago. Every other
+/// file stays. Errors are ignored (a cleanup, not a check).
 void remove_stale_temporaries(const std::string& dir);
 
 }  // namespace slosh

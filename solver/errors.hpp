@@ -8,32 +8,36 @@ namespace slosh {
 
 /// Text for a one-line message: control characters (C0 and DEL) written as \n, \r, \t or
 /// \xHH, so that text echoed from the input (a key, a value, a file name) can neither break the
-/// line nor send a terminal escape; at most max_bytes of it kept (cut at a character boundary),
-/// with the count of the bytes left out.
+/// line nor send a terminal escape; at most max_bytes of it kept (never cutting an escape or a
+/// UTF-8 sequence), with the count of the bytes left out.
 inline std::string escaped(const std::string& text, std::size_t max_bytes = 2000) {
   std::string out;
   std::size_t i = 0;
-  for (; i < text.size() && out.size() < max_bytes; ++i) {
+  while (i < text.size()) {
     const auto b = static_cast<unsigned char>(text[i]);
+    std::string piece;
+    std::size_t used = 1;
     if (b == '\n') {
-      out += "\\n";
+      piece = "\\n";
     } else if (b == '\r') {
-      out += "\\r";
+      piece = "\\r";
     } else if (b == '\t') {
-      out += "\\t";
+      piece = "\\t";
     } else if (b < 0x20 || b == 0x7f) {
       static const char* hex = "0123456789abcdef";
-      out += "\\x";
-      out += hex[b >> 4];
-      out += hex[b & 0xf];
+      piece = {'\\', 'x', hex[b >> 4], hex[b & 0xf]};
     } else {
-      out += static_cast<char>(b);
+      // a UTF-8 sequence whole (its lead byte and the continuation bytes that follow)
+      const std::size_t len = b < 0xc0 ? 1 : b < 0xe0 ? 2 : b < 0xf0 ? 3 : 4;
+      while (used < len && i + used < text.size() &&
+             (static_cast<unsigned char>(text[i + used]) & 0xc0) == 0x80) {
+        ++used;
+      }
+      piece = text.substr(i, used);
     }
-  }
-  // not within a UTF-8 sequence: back to the start of the character that was cut
-  while (i < text.size() && (static_cast<unsigned char>(text[i]) & 0xc0) == 0x80 && !out.empty()) {
-    out.pop_back();
-    --i;
+    if (out.size() + piece.size() > max_bytes) break;
+    out += piece;
+    i += used;
   }
   if (i < text.size()) out += " ... (" + std::to_string(text.size() - i) + " more bytes)";
   return out;

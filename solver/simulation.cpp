@@ -906,8 +906,9 @@ RunResult Simulation::run(const RunControl& control) {
       check_state(steps_);
       const Energies e = particle_energies(p_, phys_.rho0, phys_.c0, phys_.g);
       ++cur.checked_steps;
-      const double r = std::max(std::fabs(residual(e)), std::fabs(residual_system(e))) / dE_;
-      if (!std::isfinite(r)) {
+      const double r_liquid = residual(e), r_system = residual_system(e);
+      const double r = std::max(std::fabs(r_liquid), std::fabs(r_system)) / dE_;
+      if (!std::isfinite(r_liquid) || !std::isfinite(r_system) || !std::isfinite(r)) {
         // finite particles (check_state) but energies past double's range: a divergence, not
         // a failed balance
         std::ostringstream os;

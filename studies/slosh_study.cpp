@@ -276,7 +276,9 @@ void check_option_values(const SimOptions& o) {
   for (const auto& [option, value] : values) {
     if (value->size() > 2 && value->rfind("--", 0) == 0) {
       throw InputError(std::string(option) + ": expected a value, got the option '" + *value +
-                       "' (a folder of that name: ./" + *value + ")");
+                       "'" + (option == std::string("--out") ? " (a folder of that name: ./" +
+                                                                   *value + ")"
+                                                             : ""));
     }
   }
   for (const std::string& s : o.sets) {
@@ -297,7 +299,7 @@ Resolved resolve(const SimOptions& o) {
   }
   if (case_name.empty() && preset) case_name = preset->case_name;
   if (preset) r.preset = preset->name;
-  r.c = slosh::load_case(case_name);
+  r.c = slosh::load_case(case_name, slosh::name_in_sets(o.sets));
   if (preset) r.c.time.periods = preset->periods;
   for (const std::string& s : o.sets) slosh::apply_set(r.c, s);
   if (!o.periods.empty()) {
@@ -450,7 +452,7 @@ int print_plan(const SimOptions& o, const Resolved& r) {
 // ---- commands -------------------------------------------------------------------------------
 
 void say(const std::string& line) {
-  if (slosh::mpi_is_root()) std::cout << line << std::endl;
+  if (slosh::mpi_is_root()) std::cout << slosh::escaped(line, 100000) << std::endl;
 }
 
 void complain(const std::string& line) {
@@ -684,7 +686,7 @@ int command_show(const std::string& case_name, const std::vector<std::string>& s
     return 0;
   }
   if (case_name.empty()) throw InputError("show: CASE is required (or --schema)");
-  slosh::Case c = slosh::load_case(case_name);
+  slosh::Case c = slosh::load_case(case_name, slosh::name_in_sets(sets));
   for (const std::string& s : sets) slosh::apply_set(c, s);
   std::cout << slosh::case_to_json(c).dump(2) << std::endl;
   return 0;

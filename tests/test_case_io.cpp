@@ -557,6 +557,8 @@ TEST(Escaped, KeepsAMessageOnOneLine) {
   EXPECT_EQ(escaped(std::string(10, 'x'), 4), "xxxx ... (6 more bytes)");
   // "ab" + u-umlaut (2 bytes): a cut after 3 bytes would split the character
   EXPECT_EQ(escaped("ab\xc3\xbc", 3), "ab ... (2 more bytes)");
+  // nor an escape: \x01 takes 4 bytes
+  EXPECT_EQ(escaped("\x01" + std::string(5, '\x80'), 5), "\\x01\x80 ... (4 more bytes)");
 }
 
 // The case's name and fluid.name: characters, not bytes, are counted; C1 controls, the
@@ -569,7 +571,10 @@ TEST(CaseLabels, CountCharactersAndRefuseInvisibleControls) {
   EXPECT_NO_THROW(validate_case(c));
   c.name = u150 + std::string(51, 'x');
   expect_input_error([&] { validate_case(c); }, {"name: at most 200 characters", "got 201"});
-  for (const std::string bad : {"a\xc2\x85" "b", "a\xe2\x80\xae" "b", "a\xff" "b", "a\x1b[1m"}) {
+  // C1 NEL, RLO, a stray byte, ESC, an overlong '/', a surrogate, past U+10FFFF, U+2028
+  for (const std::string bad : {"a\xc2\x85" "b", "a\xe2\x80\xae" "b", "a\xff" "b", "a\x1b[1m",
+                                "a\xc0\xaf" "b", "a\xed\xa0\x80" "b", "a\xf4\x90\x80\x80" "b",
+                                "a\xe2\x80\xa8" "b"}) {
     c.name = bad;
     try {
       validate_case(c);

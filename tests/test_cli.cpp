@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <csignal>
 #include <cstdlib>
 #include <filesystem>
@@ -282,6 +283,19 @@ TEST_F(CliTest, ShowPrintsTheResolvedCase) {
   const json j = json::parse(s.out);
   EXPECT_EQ(j["numerics"]["N"], 30);
   EXPECT_EQ(j["time"]["periods"], 3.0);
+
+  // a string key takes its text as it is, JSON-like or not
+  const Result t = run("show water-forced --set 'name={\"a\":1,\"a\":2}' "
+                       "--set 'fluid.name=" + std::string(20, '[') + "x'");
+  ASSERT_EQ(t.code, 0) << t.err;
+  EXPECT_EQ(json::parse(t.out)["name"], "{\"a\":1,\"a\":2}");
+  EXPECT_EQ(json::parse(t.out)["fluid"]["name"], std::string(20, '[') + "x");
+  // a file whose name cannot name its case runs under the name that --set gives it
+  const std::string file = std::string(230, 'e') + ".json";
+  std::ofstream(tmp_ / file) << "{}";
+  const Result n = run("show " + file + " --set name=short");
+  ASSERT_EQ(n.code, 0) << n.err;
+  EXPECT_EQ(json::parse(n.out)["name"], "short");
 }
 
 TEST_F(CliTest, VersionAndHelp) {
@@ -670,12 +684,19 @@ TEST_F(CliTest, KilledRunsTemporaryFilesAreRemovedByTheNextRun) {
                                           ".slosh-probe." + host + "." + dead};
   const std::vector<std::string> kept = {"run.json.tmp." + host + "." + live + ".0",
                                          "run.json.tmp.elsewhere." + dead + ".0",
+                                         "notes.tmp." + dead + ".1",  // not a slosh output
                                          "notes.tmp.txt"};
+  // written 10 minutes ago (a temp file younger than 5 minutes may be a live write)
+  const auto ago = fs::file_time_type::clock::now() - std::chrono::minutes(10);
   for (const auto& name : stale) std::ofstream(out / name) << "half";
   for (const auto& name : kept) std::ofstream(out / name) << "half";
+  for (const auto& entry : fs::directory_iterator(out)) fs::last_write_time(entry.path(), ago);
+  const std::string fresh = "series.csv.tmp." + host + "." + dead + ".7";  // just now
+  std::ofstream(out / fresh) << "half";
   ASSERT_EQ(run(kTinyRun + " --out k").code, 0);
   for (const auto& name : stale) EXPECT_FALSE(fs::exists(out / name)) << name;
   for (const auto& name : kept) EXPECT_TRUE(fs::exists(out / name)) << name;
+  EXPECT_TRUE(fs::exists(out / fresh));
   EXPECT_TRUE(fs::exists(out / "run.json"));
 }
 
@@ -691,6 +712,12 @@ TEST_F(CliTest, ReportNameTakenByADirectoryIsRefusedUpFront) {
   EXPECT_EQ(e.code, 2);
   EXPECT_NE(e.err.find("ensemble.json: not a regular file"), std::string::npos) << e.err;
   EXPECT_FALSE(fs::exists(tmp_ / "e" / "members"));
+  fs::create_directories(tmp_ / "c" / "N10" / "ensemble.json");  // a level's report
+  const Result c = run("convergence hydrostatic --N 8,9,10 --reps 1 --periods 0.1 --threads 1 "
+                       "--quiet --no-report --out c");
+  EXPECT_EQ(c.code, 2);
+  EXPECT_NE(c.err.find("N10/ensemble.json: not a regular file"), std::string::npos) << c.err;
+  EXPECT_FALSE(fs::exists(tmp_ / "c" / "N8"));
 }
 
 TEST_F(CliTest, ContinuingNeedsTheSameSnapshotInterval) {
