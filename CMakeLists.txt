@@ -107,8 +107,9 @@ set_tests_properties(report.browser PROPERTIES LABELS browser SKIP_RETURN_CODE 7
 # machine) with the built slosh-study, checks the outputs, the summary, that a second
 # invocation reruns no member (mtimes), the dry run, --status, --collect and tables.py;
 # BadInput: bad options exit 2 with one line naming the option; Tables: tables.py on a made-up
-# summary. Scratch files in build/test-tmp.
-foreach(group EndToEnd BadInput Tables)
+# summary; Analysis: the coupled tank's per-period amplitudes and the Welch comparison on series
+# with known answers. Scratch files in build/test-tmp.
+foreach(group EndToEnd BadInput Tables Analysis)
   add_test(NAME validation.${group}
            COMMAND /usr/bin/python3 -B ${CMAKE_SOURCE_DIR}/tests/test_validation.py ${group})
   set_tests_properties(validation.${group} PROPERTIES LABELS validation TIMEOUT 300

@@ -11,6 +11,7 @@ with one line on stderr naming the option, before anything is written.
 """
 import glob
 import json
+import math
 import os
 import re
 import shutil
@@ -115,6 +116,10 @@ class EndToEnd(unittest.TestCase):
         self.assertFalse(s["findings"]["W_ext_dyn_vs_experiment"]["comparable"])
         tank = s["studies"]["water-coupled"]["levels"][0]["tank"]
         self.assertAlmostEqual(tank["rigid_liquid_frequency_hz"], 6.510, places=3)
+        # 0.1 periods: no whole period, so no per-period amplitude and no comparison
+        self.assertEqual(tank["half_peak_to_peak_per_period_over_A"], [])
+        self.assertEqual(tank["members_half_peak_to_peak_last_period_over_A"]["n"], 0)
+        self.assertIsNone(s["findings"]["coupled_tank_motion"]["water_minus_oil_last_period_amplitude"])
         # the coupled system's loss split between the liquid and the friction, from the
         # members' last series rows
         for fluid in ("water", "oil"):
@@ -327,6 +332,17 @@ class EndToEnd(unittest.TestCase):
         self.assertIn("2 of 2", row)
 
 
+TABLES = os.path.join(SOURCE, "studies", "validation", "tables.py")
+
+
+def tables_of(folder, summary):
+    """Writes summary as folder/validation.json and runs tables.py on the folder."""
+    with open(os.path.join(folder, "validation.json"), "w") as f:
+        json.dump(summary, f)
+    return subprocess.run([sys.executable, "-B", TABLES, folder], capture_output=True,
+                          text=True, timeout=60)
+
+
 class Tables(unittest.TestCase):
     def test_differences_every_half_period_from_the_levels_ensembles(self):
         """tables.py on a made-up summary of three levels whose histories are known: the
@@ -344,12 +360,8 @@ class Tables(unittest.TestCase):
                 levels.append({"N": N, "path": "water-forced/N%d" % N, "members": 4,
                                "members_in_statistics": 4, "status": "ok",
                                "final_E_diss_over_dE": {"mean": m[-1], "std": 0.1, "n": 4}})
-            with open(os.path.join(tmp, "validation.json"), "w") as f:
-                json.dump({"schema": "slosh-validation.summary/1", "findings": {},
-                           "studies": {"water-forced": {"levels": levels}}}, f)
-            script = os.path.join(SOURCE, "studies", "validation", "tables.py")
-            r = subprocess.run([sys.executable, "-B", script, tmp], capture_output=True,
-                               text=True, timeout=60)
+            r = tables_of(tmp, {"schema": "slosh-validation.summary/1", "findings": {},
+                                "studies": {"water-forced": {"levels": levels}}})
             self.assertEqual(r.returncode, 0, r.stderr)
             self.assertIn("| E_diss/ΔE, ensemble means | t/T = 1 | t/T = 1.5 | t/T = 2 |", r.stdout)
             self.assertIn("| N = 25 − 12 | 1 | 1.5 | 2 |", r.stdout)
@@ -359,7 +371,7 @@ class Tables(unittest.TestCase):
             self.assertIn("- N = 50 − 25: 1 ± 0.071", r.stdout)
             self.assertIn("## 2. Oil: the shares of E_diss\n\nnot yet run", r.stdout)
             # the same as the report page, without figures (none drawn here)
-            r = subprocess.run([sys.executable, "-B", script, "--html", tmp],
+            r = subprocess.run([sys.executable, "-B", TABLES, "--html", tmp],
                                capture_output=True, text=True, timeout=60)
             self.assertEqual(r.returncode, 0, r.stderr)
             self.assertEqual(r.stdout.strip(), os.path.join(tmp, "report.html"))
@@ -407,6 +419,87 @@ class Tables(unittest.TestCase):
             page = os.path.join(tmp, "0", "report.html")
             self.assertTrue(os.path.exists(page))
             self.assertEqual(os.stat(page).st_mode & 0o777, 0o666 & ~umask)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def load_study_script():
+    """studies/validation/run as a module (it has no .py suffix), for its analysis functions."""
+    import importlib.machinery
+    import importlib.util
+    loader = importlib.machinery.SourceFileLoader("validation_run", SCRIPT)
+    spec = importlib.util.spec_from_loader("validation_run", loader)
+    module = importlib.util.module_from_spec(spec)
+    loader.exec_module(module)
+    return module
+
+
+class Analysis(unittest.TestCase):
+    """The coupled tank's analysis on series whose answers are known in closed form."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.m = load_study_script()
+
+    def test_per_period_half_peak_to_peak_of_a_stepped_cosine(self):
+        # a_k cos(2 pi t) in period k, sampled 40 times a period up to 3.5 T: the whole
+        # periods give a_1, a_2, a_3 exactly (the grid holds each extreme); the half period
+        # after 3 T is left out
+        a = [1.0, 0.8, 0.5, 0.3]
+        grid = [k / 40.0 for k in range(141)]
+        y = [a[min(int(t), 3)] * math.cos(2 * math.pi * t) for t in grid]
+        pp = self.m.per_period(grid, y, self.m.half_peak_to_peak)
+        self.assertEqual(len(pp), 3)
+        # (the boundary t = k belongs to both periods; there y = a_(k+1), within period
+        # k's range)
+        for k in range(3):
+            self.assertAlmostEqual(pp[k], a[k], places=12)
+        self.assertEqual(self.m.per_period(grid, [None] * len(grid), max), [])
+        self.assertEqual(self.m.per_period(grid[:20], y[:20], max), [])  # half a period
+
+    def test_student_t_p_values_against_tables(self):
+        # two-sided 5 % and 1 % points of Student's t (any statistics table)
+        for t, df, p in ((12.706, 1, 0.05), (2.447, 6, 0.05), (3.707, 6, 0.01),
+                         (2.228, 10, 0.05), (1.960, 1e7, 0.05)):
+            with self.subTest(t=t, df=df):
+                self.assertAlmostEqual(self.m.student_t_two_sided_p(t, df), p, delta=2e-4)
+        self.assertAlmostEqual(self.m.student_t_two_sided_p(0.0, 3), 1.0, places=12)
+        self.assertIsNone(self.m.student_t_two_sided_p(1.0, 0))
+
+    def test_welch_comparison(self):
+        w = self.m.welch({"mean": 0.67, "std": 0.012, "n": 4}, {"mean": 0.69, "std": 0.006, "n": 4})
+        se = math.sqrt(0.012 ** 2 / 4 + 0.006 ** 2 / 4)
+        self.assertAlmostEqual(w["difference"], -0.02, places=12)
+        self.assertAlmostEqual(w["standard_error"], se, places=12)
+        self.assertAlmostEqual(w["t"], -0.02 / se, places=12)
+        # Welch-Satterthwaite: (va + vb)^2 / (va^2 / 3 + vb^2 / 3)
+        va, vb = 0.012 ** 2 / 4, 0.006 ** 2 / 4
+        self.assertAlmostEqual(w["df"], (va + vb) ** 2 / (va * va / 3 + vb * vb / 3), places=9)
+        self.assertLess(w["p_two_sided"], 0.05)
+        self.assertIsNone(self.m.welch({"mean": 1, "std": 0.1, "n": 1}, {"mean": 1, "std": 0.1, "n": 4}))
+        self.assertIsNone(self.m.welch({"mean": 1, "std": 0, "n": 3}, {"mean": 2, "std": 0, "n": 3}))
+        self.assertIsNone(self.m.welch(None, {"mean": 1, "std": 0.1, "n": 4}))
+
+    def test_tables_print_the_periods_and_the_comparison(self):
+        tmp = tempfile.mkdtemp(prefix="slosh_test_validation_tables_", dir=scratch_root())
+        try:
+            amp = {"water": {"mean": 0.67, "std": 0.012, "n": 4},
+                   "oil": {"mean": 0.69, "std": 0.006, "n": 4}}
+            finding = {fluid: {"N": 50, "t_over_T": 2.0, "tank": {
+                "half_peak_to_peak_per_period_over_A": [0.98, amp[fluid]["mean"]],
+                "y_std_max_per_period_over_A": [0.001, 0.02],
+                "members_half_peak_to_peak_last_period_over_A": amp[fluid]}}
+                for fluid in ("water", "oil")}
+            finding["water_minus_oil_last_period_amplitude"] = self.m.welch(amp["water"], amp["oil"])
+            r = tables_of(tmp, {"schema": "slosh-validation.summary/1",
+                                "findings": {"coupled_tank_motion": finding}})
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertIn("| water | half peak-to-peak of the mean y_tank / A | 0.98 | 0.67 |", r.stdout)
+            self.assertIn("| oil | largest std of y_tank / A | 0.001 | 0.02 |", r.stdout)
+            self.assertIn("last period / A: water 0.67 ± 0.012 (n = 4); oil 0.69 ± 0.006 (n = 4)",
+                          r.stdout)
+            self.assertRegex(r.stdout, r"water minus oil .*: -0.02 ± 0.00671 \(standard error\), "
+                                       r"Welch t = -2.98, df = 4.41, two-sided p = 0.036")
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
 

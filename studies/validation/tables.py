@@ -257,12 +257,42 @@ def coupled_section(finding):
                      g(t.get("amplitude_last_period_over_A")), g(t.get("y_std_end_over_A"), 2),
                      g(t.get("y_std_max_over_A"), 2), g(f.get("t_over_T"))])
     below = get(finding, "water_amplitude_below_oil")
+    # per whole period: the mean y_tank's half peak-to-peak and the largest std, / A
+    periods = []
+    for fluid in ("water", "oil"):
+        t = get(finding, fluid, "tank")
+        t = t if isinstance(t, dict) else {}
+        for key, label in (("half_peak_to_peak_per_period_over_A",
+                            "half peak-to-peak of the mean y_tank / A"),
+                           ("y_std_max_per_period_over_A", "largest std of y_tank / A")):
+            v = t.get(key)
+            if isinstance(v, list) and v:
+                periods.append([fluid, label] + [g(x, 3 if "peak" in key else 2) for x in v])
+    width = max((len(r) for r in periods), default=0)
+    extra = ""
+    if periods:
+        extra += "\n\n" + table(["liquid", "per period"] + [str(k) for k in range(1, width - 1)],
+                                 [r + [""] * (width - len(r)) for r in periods])
+    amp = []
+    for fluid in ("water", "oil"):
+        a = get(finding, fluid, "tank", "members_half_peak_to_peak_last_period_over_A")
+        if isinstance(a, dict) and number(a.get("mean")) is not None:
+            amp.append("%s %s (n = %s)" % (fluid, pm(a), a.get("n")))
+    if amp:
+        extra += ("\n\n- the members' half peak-to-peak of y_tank in the last period / A: "
+                  + "; ".join(amp))
+    w = get(finding, "water_minus_oil_last_period_amplitude")
+    if isinstance(w, dict) and number(w.get("difference")) is not None:
+        extra += ("\n- water minus oil (`water_minus_oil_last_period_amplitude`): %s ± %s "
+                  "(standard error), Welch t = %s, df = %s, two-sided p = %s"
+                  % (g(w.get("difference")), g(w.get("standard_error")), g(w.get("t")),
+                     g(w.get("df")), g(w.get("p_two_sided"))))
     return (table(["liquid", "N", "final E_diss/ΔE", "final E_friction/ΔE",
                    "liquid's share of the loss", "tank frequency [Hz]",
                    "rigid-liquid frequency [Hz]", "amplitude, last period / A",
                    "y std at the end / A", "largest y std / A", "t/T"], rows)
             + "\n\n- water's tank below oil's in the last period (`water_amplitude_below_oil`): %s"
-            % ("not yet known" if below is None else str(below).lower()))
+            % ("not yet known" if below is None else str(below).lower()) + extra)
 
 
 def balance_section(summary):
