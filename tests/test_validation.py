@@ -456,6 +456,10 @@ class Analysis(unittest.TestCase):
             self.assertAlmostEqual(pp[k], a[k], places=12)
         self.assertEqual(self.m.per_period(grid, [None] * len(grid), max), [])
         self.assertEqual(self.m.per_period(grid[:20], y[:20], max), [])  # half a period
+        # a damaged member's series (not lists, strings in them): nothing, never an exception
+        self.assertEqual(self.m.per_period(5, y, max), [])
+        self.assertEqual(self.m.per_period(grid, {"y": 1}, max), [])
+        self.assertEqual(len(self.m.per_period(grid, ["x"] + y[1:], max)), 3)
 
     def test_student_t_p_values_against_tables(self):
         # two-sided 5 % and 1 % points of Student's t (any statistics table)
