@@ -136,6 +136,13 @@ class EndToEnd(unittest.TestCase):
             self.assertAlmostEqual(f["liquid_share_of_dissipation"]["mean"], sum(share) / 2,
                                    places=12)
             self.assertAlmostEqual(f["E_friction_over_dE"]["mean"], sum(fric) / 2, places=12)
+            # the same losses over the tank's energy at the release (the same for both liquids)
+            e0 = [read_json(os.path.join(self.out, fluid + "-coupled", "members", str(k),
+                                         "run.json"))["series"] for k in (0, 1)]
+            liq = [r["E_diss"][-1] / (r["E_tank_spring"][0] + r["E_tank_K"][0]) for r in e0]
+            self.assertEqual(e0[0]["E_tank_spring"][0], e0[1]["E_tank_spring"][0])
+            self.assertAlmostEqual(f["E_diss_over_E_tank0"]["mean"], sum(liq) / 2, places=12)
+            self.assertEqual(f["E_friction_over_E_tank0"]["n"], 2)
         # the study's report page: every finding, its figure, the studies' reports
         with open(os.path.join(self.out, "report.html"), encoding="utf-8") as f:
             page = f.read()
@@ -495,6 +502,8 @@ class Analysis(unittest.TestCase):
                 "members_half_peak_to_peak_last_period_over_A": amp[fluid]}}
                 for fluid in ("water", "oil")}
             finding["water_minus_oil_last_period_amplitude"] = self.m.welch(amp["water"], amp["oil"])
+            finding["water"]["E_diss_over_E_tank0"] = {"mean": 0.2, "std": 0.01, "n": 4}
+            finding["water"]["E_friction_over_E_tank0"] = {"mean": 0.39, "std": 0.001, "n": 4}
             r = tables_of(tmp, {"schema": "slosh-validation.summary/1",
                                 "findings": {"coupled_tank_motion": finding}})
             self.assertEqual(r.returncode, 0, r.stderr)
@@ -504,6 +513,9 @@ class Analysis(unittest.TestCase):
                           r.stdout)
             self.assertRegex(r.stdout, r"water minus oil .*: -0.02 ± 0.00671 \(standard error\), "
                                        r"Welch t = -2.98, df = 4.41, two-sided p = 0.036")
+            self.assertIn("- the losses at the end over the tank's energy at t = 0: water "
+                          "E_diss 0.2 ± 0.01, E_friction 0.39 ± 0.001\n", r.stdout)
+            self.assertNotIn("water_minus_oil_E_diss_over_E_tank0", r.stdout)  # no oil: none
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
 

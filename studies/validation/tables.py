@@ -281,12 +281,21 @@ def coupled_section(finding):
     if amp:
         extra += ("\n\n- the members' half peak-to-peak of y_tank in the last period / A: "
                   + "; ".join(amp))
-    w = get(finding, "water_minus_oil_last_period_amplitude")
-    if isinstance(w, dict) and number(w.get("difference")) is not None:
-        extra += ("\n- water minus oil (`water_minus_oil_last_period_amplitude`): %s ± %s "
-                  "(standard error), Welch t = %s, df = %s, two-sided p = %s"
-                  % (g(w.get("difference")), g(w.get("standard_error")), g(w.get("t")),
-                     g(w.get("df")), g(w.get("p_two_sided"))))
+    e0 = []
+    for fluid in ("water", "oil"):
+        f = get(finding, fluid)
+        if isinstance(f, dict) and number(get(f, "E_diss_over_E_tank0", "mean")) is not None:
+            e0.append("%s E_diss %s, E_friction %s" % (fluid, pm(f.get("E_diss_over_E_tank0")),
+                                                       pm(f.get("E_friction_over_E_tank0"))))
+    if e0:
+        extra += "\n- the losses at the end over the tank's energy at t = 0: " + "; ".join(e0)
+    for key in ("water_minus_oil_last_period_amplitude", "water_minus_oil_E_diss_over_E_tank0"):
+        w = get(finding, key)
+        if isinstance(w, dict) and number(w.get("difference")) is not None:
+            extra += ("\n- water minus oil (`%s`): %s ± %s (standard error), Welch t = %s, "
+                      "df = %s, two-sided p = %s"
+                      % (key, g(w.get("difference")), g(w.get("standard_error")), g(w.get("t")),
+                         g(w.get("df")), g(w.get("p_two_sided"))))
     return (table(["liquid", "N", "final E_diss/ΔE", "final E_friction/ΔE",
                    "liquid's share of the loss", "tank frequency [Hz]",
                    "rigid-liquid frequency [Hz]", "amplitude, last period / A",
