@@ -119,6 +119,7 @@ class EndToEnd(unittest.TestCase):
         # 0.1 periods: no whole period, so no per-period amplitude and no comparison
         self.assertEqual(tank["half_peak_to_peak_per_period_over_A"], [])
         self.assertEqual(tank["members_half_peak_to_peak_last_period_over_A"]["n"], 0)
+        self.assertEqual(tank["members_half_peak_to_peak_per_period_over_A"], [])
         self.assertIsNone(s["findings"]["coupled_tank_motion"]["water_minus_oil_last_period_amplitude"])
         # the coupled system's loss split between the liquid and the friction, from the
         # members' last series rows
@@ -490,6 +491,38 @@ class Analysis(unittest.TestCase):
         self.assertIsNone(self.m.welch({"mean": 1, "std": 0.1, "n": 1}, {"mean": 1, "std": 0.1, "n": 4}))
         self.assertIsNone(self.m.welch({"mean": 1, "std": 0, "n": 3}, {"mean": 2, "std": 0, "n": 3}))
         self.assertIsNone(self.m.welch(None, {"mean": 1, "std": 0.1, "n": 4}))
+
+    def test_coupled_figure_of_odd_findings_is_drawn_without_a_traceback(self):
+        tmp = tempfile.mkdtemp(prefix="slosh_test_validation_figures_", dir=scratch_root())
+        try:
+            t = [k / 20.0 for k in range(41)]
+            ens = {"N": 10, "members_in_statistics": 2, "t_over_T": t,
+                   "case": {"motion": {"A": 0.057}},
+                   "y_tank": {"mean": [-0.057 * math.cos(2 * math.pi * x) for x in t],
+                              "std": [0.001] * len(t)}}
+            for fluid in ("water", "oil"):
+                os.makedirs(os.path.join(tmp, fluid + "-coupled"))
+                with open(os.path.join(tmp, fluid + "-coupled", "ensemble.json"), "w") as f:
+                    json.dump(ens, f)
+            good = {"mean": 0.9, "std": 0.01, "n": 2}
+            script = os.path.join(SOURCE, "studies", "validation", "figures.py")
+            for odd in ({"water": 3, "oil": {"tank": 5}},
+                        {"water": {"tank": {"members_half_peak_to_peak_per_period_over_A":
+                                            [1, {"mean": "x"}, {"mean": 0.5, "std": None}]}}},
+                        {"water": {"tank": {"members_half_peak_to_peak_per_period_over_A":
+                                            [good, good]}}}, []):
+                with self.subTest(finding=odd):
+                    with open(os.path.join(tmp, "validation.json"), "w") as f:
+                        json.dump({"schema": "slosh-validation.summary/1",
+                                   "findings": {"coupled_tank_motion": odd}}, f)
+                    r = subprocess.run([sys.executable, "-B", script, tmp], capture_output=True,
+                                       text=True, timeout=120)
+                    self.assertEqual(r.returncode, 0, r.stderr)
+                    self.assertNotIn("Traceback", r.stderr)
+                    self.assertTrue(os.path.isfile(os.path.join(tmp, "findings",
+                                                                "finding6-coupled-tank.png")))
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
 
     def test_tables_print_the_periods_and_the_comparison(self):
         tmp = tempfile.mkdtemp(prefix="slosh_test_validation_tables_", dir=scratch_root())

@@ -18,7 +18,9 @@ into OUT/findings/ (8 x 4.5 in at 100 dpi), one per finding of docs/VALIDATION.m
   finding4-oil-convergence.png    the same for oil
   finding5-work.png           W_ext_dyn/dE against E_diss/dE at the finest level, water and oil
   finding6-coupled-tank.png   y_tank/A (mean +- std) against t/T, water and oil, with each
-                              liquid's share of the system's loss in the legend
+                              liquid's share of the system's loss in the legend; beside it
+                              the members' half peak-to-peak of y_tank per period (mean +-
+                              std over the members)
 
 A figure whose data are absent (a study not run yet) is skipped and named on stdout, and a
 figure of that name left from an earlier call is removed, so that OUT/findings/ holds only
@@ -232,10 +234,27 @@ def work_figure(finding, out_dir, name):
 def tank_figure(out, out_dir, name, finding=None):
     """y_tank/A (mean +- std) against t/T for the coupled water and oil ensembles; the legend
     gives each liquid's share of the system's loss (E_diss / (E_diss + E_friction)) where the
-    summary's finding has it."""
-    fig, ax = plt.subplots(figsize=make_report.FIG_SIZE, dpi=make_report.FIG_DPI)
-    drawn = False
-    for fluid in ("water", "oil"):
+    summary's finding has it. Beside it, from the finding, the members' half peak-to-peak of
+    y_tank in each period, mean +- std over the members: the decay that the two liquids
+    compare on, with the spread that decides whether they differ."""
+    fig, (ax, ap) = plt.subplots(1, 2, figsize=make_report.FIG_SIZE, dpi=make_report.FIG_DPI,
+                                 gridspec_kw={"width_ratios": [2, 1]})
+    drawn = periods_drawn = False
+    for j, fluid in enumerate(("water", "oil")):
+        # right: the members' half peak-to-peak of y_tank per period (mean +- std over them)
+        f = finding.get(fluid) if isinstance(finding, dict) else None
+        tank = f.get("tank") if isinstance(f, dict) else None
+        per = tank.get("members_half_peak_to_peak_per_period_over_A") \
+            if isinstance(tank, dict) else None
+        if isinstance(per, list):
+            pts = [(k + 1 + 0.08 * (j - 0.5), q.get("mean"), q.get("std") or 0.0)
+                   for k, q in enumerate(per) if isinstance(q, dict) and number(q.get("mean"))
+                   and number(q.get("std") or 0.0) is not None]
+            if pts:
+                ap.errorbar([p[0] for p in pts], [p[1] for p in pts], yerr=[p[2] for p in pts],
+                            marker="o", ms=3, capsize=3, ls="-", color="C%d" % j,
+                            label="%s, n = %s" % (fluid, per[-1].get("n", "?")))
+                periods_drawn = max(periods_drawn, len(per))
         e = read_json(os.path.join(out, fluid + "-coupled", "ensemble.json"))
         if not isinstance(e, dict):
             continue
@@ -252,14 +271,13 @@ def tank_figure(out, out_dir, name, finding=None):
         ts = [p[0] for p in pairs]
         ms = [p[1] / A for p in pairs]
         ss = [p[2] / A for p in pairs]
-        share = ((finding or {}).get(fluid) or {}).get("liquid_share_of_dissipation") \
-            if isinstance(finding, dict) else None
+        share = f.get("liquid_share_of_dissipation") if isinstance(f, dict) else None
         extra = ""
         if isinstance(share, dict) and number(share.get("mean")):
             extra = "; the liquid's share of the loss %.3g" % share["mean"]
             if number(share.get("std")):
                 extra += " ± %.2g" % share["std"]
-        line, = ax.plot(ts, ms, label="%s, N = %s, %s members%s" %
+        line, = ax.plot(ts, ms, color="C%d" % j, label="%s, N = %s, %s members%s" %
                         (fluid, e.get("N", "?"), e.get("members_in_statistics", "?"), extra))
         ax.fill_between(ts, [a - b for a, b in zip(ms, ss)], [a + b for a, b in zip(ms, ss)],
                         color=line.get_color(), alpha=0.25, lw=0)
@@ -269,10 +287,18 @@ def tank_figure(out, out_dir, name, finding=None):
         return None
     ax.set_xlabel("t/T")
     ax.set_ylabel("y_tank / A (mean ± std)")
-    ax.set_title("Coupled tank: position of the tank, water against oil (paper Fig. 12)",
-                 fontsize=9)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
+    if periods_drawn:
+        ap.set_xticks(range(1, periods_drawn + 1))
+        ap.set_xlabel("period")
+        ap.set_ylabel("members' half peak-to-peak of y_tank / A")
+        ap.legend(fontsize=7)
+        ap.grid(alpha=0.3)
+    else:
+        ap.set_axis_off()
+    fig.suptitle("Coupled tank: position of the tank, water against oil (paper Fig. 12)",
+                 fontsize=9)
     return save(fig, out_dir, name)
 
 
