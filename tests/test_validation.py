@@ -469,6 +469,27 @@ class Analysis(unittest.TestCase):
         self.assertEqual(self.m.per_period(grid, {"y": 1}, max), [])
         self.assertEqual(len(self.m.per_period(grid, ["x"] + y[1:], max)), 3)
 
+    def test_step_profiles_of_completed_members(self):
+        """The estimate charges a member stopped part-way the steps that completed members
+        took from its t/T on: the first period takes fewer steps than the later ones."""
+        a = self.m.step_profile([0.0, 0.5, 1.0, 2.0], [0, 40, 100, 300])
+        b = self.m.step_profile([0.0, 1.0, 2.0], [0, 120, 340])
+        self.assertEqual(a, [(0.0, 0.0), (0.5, 40.0), (1.0, 100.0), (2.0, 300.0)])
+        self.assertAlmostEqual(self.m.profile_steps([a], 0.25), 20.0, places=12)
+        self.assertAlmostEqual(self.m.profile_steps([a], 1.5), 200.0, places=12)
+        self.assertAlmostEqual(self.m.profile_steps([a, b], 2.0), 320.0, places=12)
+        # past the end (a longer --periods): at the last period's rate, 200 steps per period
+        self.assertAlmostEqual(self.m.profile_steps([a], 3.0), 500.0, places=12)
+        # a profile shorter than a period extrapolates at its mean rate
+        c = self.m.step_profile([0.0, 0.5], [0, 30])
+        self.assertAlmostEqual(self.m.profile_steps([c], 1.0), 60.0, places=12)
+        # what a damaged series gives: no profile (the estimate then takes the mean dt)
+        for t, n in (([0, 1], "x"), (5, [1, 2]), ([0, 1, 0.5], [0, 1, 2]), ([0, 1], [5, 2]),
+                     ([0.0], [0]), ([0, None], [0, 5])):
+            with self.subTest(t=t, n=n):
+                self.assertIsNone(self.m.step_profile(t, n))
+        self.assertIsNone(self.m.profile_steps([], 1.0))
+
     def test_student_t_p_values_against_tables(self):
         # two-sided 5 % and 1 % points of Student's t (any statistics table)
         for t, df, p in ((12.706, 1, 0.05), (2.447, 6, 0.05), (3.707, 6, 0.01),
