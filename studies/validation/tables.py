@@ -262,12 +262,13 @@ def coupled_section(finding):
     for fluid in ("water", "oil"):
         t = get(finding, fluid, "tank")
         t = t if isinstance(t, dict) else {}
-        for key, label in (("half_peak_to_peak_per_period_over_A",
-                            "half peak-to-peak of the mean y_tank / A"),
-                           ("y_std_max_per_period_over_A", "largest std of y_tank / A")):
+        for key, label, digits in (("half_peak_to_peak_per_period_over_A",
+                                    "half peak-to-peak of the mean y_tank / A", 3),
+                                   ("y_std_max_per_period_over_A",
+                                    "largest std of y_tank / A", 2)):
             v = t.get(key)
             if isinstance(v, list) and v:
-                periods.append([fluid, label] + [g(x, 3 if "peak" in key else 2) for x in v])
+                periods.append([fluid, label] + [g(x, digits) for x in v])
     width = max((len(r) for r in periods), default=0)
     extra = ""
     if periods:
